@@ -31,7 +31,7 @@ RUNS = REPO_ROOT / "runs"
 def _faults(text: str) -> tuple[str, ...]:
     if text.strip().lower() in ("", "none"):
         return ()
-    from uav_sim.faults import fault_param
+    from uav_sim.vehicles import fault_param
     names = tuple(n.strip().upper() for n in text.split(",") if n.strip())
     for n in names:
         try:

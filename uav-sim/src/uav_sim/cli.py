@@ -1,4 +1,4 @@
-"""uav-sim command line: start the embedded ArduCopter-compatible vehicle and serve it on loopback."""
+"""uav-sim command line: start the embedded ArduPilot-compatible vehicle and serve it on loopback."""
 from __future__ import annotations
 
 import argparse
@@ -9,9 +9,9 @@ import sys
 import threading
 import time
 
-from uav_sim.faults import FAULTS, fault_param
 from uav_sim.server import Simulator
-from uav_sim.vehicle import Home
+from uav_sim.vehicles import DEFAULT_VEHICLE, VEHICLE_CLASSES, fault_param, vehicle_class
+from uav_sim.world import Home
 
 DEFAULT_HOME = "-35.363261,149.165230,584,353"  # ArduPilot SITL's CMAC home
 
@@ -29,22 +29,18 @@ def parse_home(text: str) -> Home:
     return Home(lat, lon, alt, hdg)
 
 
-def parse_fault(text: str) -> str:
-    try:
-        fault_param(text)
-    except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    return text.upper()
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="uav-sim", description=__doc__)
     ap.add_argument("--instance", type=int, default=0, help="TCP port 5760 + 10 * instance (as SITL's -I)")
     ap.add_argument("--speedup", type=float, default=1.0, help="vehicle seconds per wall second, 0 = flat out")
     ap.add_argument("--seed", type=int, default=0, help="RNG seed (parameter SIM_SEED)")
     ap.add_argument("--home", type=parse_home, default=parse_home(DEFAULT_HOME), help="LAT,LON,ALT,HDG")
-    ap.add_argument("--fault", type=parse_fault, action="append", default=[],
-                    help="inject a fault: " + ", ".join(f.name for f in FAULTS))
+    ap.add_argument("--vehicle", choices=sorted(VEHICLE_CLASSES), default=DEFAULT_VEHICLE,
+                    help=f"the vehicle to simulate (default {DEFAULT_VEHICLE})")
+    faults = "; ".join(f"{name}: " + ", ".join(f.name for f in vehicle_class(name).FAULTS)
+                       for name in sorted(VEHICLE_CLASSES))
+    ap.add_argument("--fault", type=str.upper, action="append", default=[],
+                    help=f"inject a fault of the vehicle ({faults})")
     ap.add_argument("--lockstep", action="store_true", help="advance vehicle time only on MAV_CMD_USER_1")
     ap.add_argument("--udp", type=int, metavar="PORT", help="also serve MAVLink on udp:127.0.0.1:PORT")
     ap.add_argument("--exit-with-parent", action="store_true",
@@ -74,11 +70,17 @@ def main(argv: list[str] | None = None) -> int:
         if a == "--home":
             argv[i:i + 2] = [f"--home={argv[i + 1]}"]
             break
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    for fault in args.fault:
+        try:
+            fault_param(fault, args.vehicle)
+        except ValueError as e:
+            parser.error(f"argument --fault: {e}")
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, stream=sys.stderr,
                         format="uav-sim: %(message)s")
     sim = Simulator(args.home, instance=args.instance, speedup=args.speedup, seed=args.seed,
-                    faults=tuple(args.fault), lockstep=args.lockstep, udp_port=args.udp)
+                    faults=tuple(args.fault), lockstep=args.lockstep, udp_port=args.udp, vehicle=args.vehicle)
     try:
         where = sim.open()
     except OSError as e:

@@ -13,17 +13,16 @@ import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from uav_sim import vehicle as fw
-from uav_sim.params import ParamStore, UnknownParameter
-from uav_sim.physics import DT, GRAVITY
-from uav_sim.vehicle import Copter, Home
+from uav_sim.params import UnknownParameter
+from uav_sim.vehicles import DEFAULT_VEHICLE, fault_param, vehicle_class
+from uav_sim.vehicles.base import FORCE_ARM_MAGIC, FORCE_DISARM_MAGIC, SEVERITY_INFO, SEVERITY_WARNING
+from uav_sim.world import DT, GRAVITY, Home
 
 log = logging.getLogger("uav_sim")
 
 LOOPBACK = "127.0.0.1"
 TCP_BASE_PORT = 5760
 PORTS_PER_INSTANCE = 10
-VERSION = (4, 5, 6)  # the ArduCopter release this simulator answers as (the SITL it is checked against)
 HEARTBEAT_PERIOD = 1.0  # s (vehicle time while running, wall time while paused)
 FREE_RUN_CHUNK = 10  # physics steps between socket polls when running as fast as possible
 # physics steps between socket polls while a lockstep grant runs as fast as possible: what clients send during a
@@ -49,13 +48,7 @@ STREAMABLE = {name for names in STREAM_GROUPS.values() for name in names} | {"HO
                                                                                "AUTOPILOT_VERSION"}
 MSG_IDS = {name: getattr(S, f"MAVLINK_MSG_ID_{name}") for name in STREAMABLE}
 MSG_NAMES = {v: k for k, v in MSG_IDS.items()}
-SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
-           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_GPS
-           | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-           | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-           | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-           | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_AHRS)
-# ArduCopter's capabilities less the ones not simulated: FTP, terrain, flight termination, compass
+# ArduPilot's capabilities less the ones not simulated: FTP, terrain, flight termination, compass
 # calibration, fence and rally missions
 CAPABILITIES = (S.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | S.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | S.MAV_PROTOCOL_CAPABILITY_MISSION_INT | S.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
@@ -111,7 +104,7 @@ class Link:
         return good
 
     def send(self, msg) -> None:
-        if self.closed:
+        if self.closed or msg is None:  # None: a message this vehicle does not have (no rangefinder)
             return
         self.out += msg.pack(self.mav, force_mavlink1=self.mavlink1)
 
@@ -136,16 +129,16 @@ class Link:
 
 class Simulator:
     def __init__(self, home: Home, instance: int = 0, speedup: float = 1.0, seed: int = 0,
-                 faults: tuple[str, ...] = (), lockstep: bool = False, udp_port: int | None = None) -> None:
-        from uav_sim.faults import fault_param
-
-        self.params = ParamStore()
+                 faults: tuple[str, ...] = (), lockstep: bool = False, udp_port: int | None = None,
+                 vehicle: str = DEFAULT_VEHICLE) -> None:
+        cls = vehicle_class(vehicle)
+        self.params = cls.default_params()
         self.params.set("SIM_SEED", seed)
         self.params.set("SIM_SPEEDUP", speedup)
         self.params.set("SIM_LOCKSTEP", 1 if lockstep else 0)
         for f in faults:
-            self.params.set(fault_param(f), 1)
-        self.copter = Copter(home, self.params)
+            self.params.set(fault_param(f, vehicle), 1)
+        self.vehicle = cls(home, self.params)
         self.port = TCP_BASE_PORT + PORTS_PER_INSTANCE * instance
         self.udp_port = udp_port
         self.sel = selectors.DefaultSelector()
@@ -162,7 +155,6 @@ class Simulator:
         self.rtf_wall = time.monotonic()
         self.rtf_t = 0.0
         self.realtime_factor = 0.0
-        self.mission: list = []
         self.upload: tuple[Link, int, list] | None = None
         self.stopped = False
         self._cache_t = -1.0
@@ -259,7 +251,7 @@ class Simulator:
         """A flat-out lockstep grant that ends within one chunk of steps: what it sends (its ACK first) leaves
         in one write at its end, a few physics steps later, so that the client wakes once per grant."""
         return (self.grant_until is not None and self.params["SIM_SPEEDUP"] <= 0
-                and self.grant_until - self.copter.t <= GRANT_CHUNK * DT)
+                and self.grant_until - self.vehicle.t <= GRANT_CHUNK * DT)
 
     def _receive(self, link: Link, data: bytes) -> None:
         for msg in link.parse(data):
@@ -294,7 +286,7 @@ class Simulator:
             self.run_once()
 
     def run_once(self) -> None:
-        c = self.copter
+        c = self.vehicle
         speedup = self.params["SIM_SPEEDUP"]
         if self.lockstep and self.grant_until is None:
             now = time.monotonic()
@@ -342,12 +334,12 @@ class Simulator:
     def _track_rtf(self) -> None:
         now = time.monotonic()
         if now - self.rtf_wall >= RTF_LOG_PERIOD:
-            self.realtime_factor = (self.copter.t - self.rtf_t) / (now - self.rtf_wall)
-            log.info("realtime factor %.1f (vehicle time %.1f s)", self.realtime_factor, self.copter.t)
-            self.rtf_wall, self.rtf_t = now, self.copter.t
+            self.realtime_factor = (self.vehicle.t - self.rtf_t) / (now - self.rtf_wall)
+            log.info("realtime factor %.1f (vehicle time %.1f s)", self.realtime_factor, self.vehicle.t)
+            self.rtf_wall, self.rtf_t = now, self.vehicle.t
 
     def _after_step(self) -> None:
-        c = self.copter
+        c = self.vehicle
         t = c.t
         # what falls due within half a step of now is due now: sums of intervals drift from steps * DT by a
         # few ulps, which would otherwise send a message one step after the paused time a client samples at
@@ -379,7 +371,7 @@ class Simulator:
         link.next_any = min(due.values(), default=math.inf)
 
     def reboot(self) -> None:
-        self.copter.reboot()
+        self.vehicle.reboot()
         self.paused_heartbeat = self._heartbeat()
         self.next_heartbeat = 0.0
         self.grant_until = None
@@ -391,8 +383,8 @@ class Simulator:
 
     # -- messages out ----------------------------------------------------------------------------------
     def build(self, name: str):
-        if self._cache_t != self.copter.t:
-            self._cache_t = self.copter.t
+        if self._cache_t != self.vehicle.t:
+            self._cache_t = self.vehicle.t
             self._cache.clear()
         msg = self._cache.get(name)
         if msg is None:
@@ -401,55 +393,41 @@ class Simulator:
         return msg
 
     def _boot_ms(self) -> int:
-        return int(round(self.copter.t * 1000.0))
+        return int(round(self.vehicle.t * 1000.0))
 
     def _send_heartbeat(self, link: Link) -> None:
         link.send(self._heartbeat())
 
     def _heartbeat(self):
-        c = self.copter
-        # as GCS_MAVLINK_Copter::base_mode(): a copter always reports manual input and stabilisation
-        base = (S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | S.MAV_MODE_FLAG_STABILIZE_ENABLED
-                | S.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
-        if c.mode in fw.GUIDED_FLAG_MODES:
-            base |= S.MAV_MODE_FLAG_GUIDED_ENABLED
-        if c.armed:
-            base |= S.MAV_MODE_FLAG_SAFETY_ARMED
-        # as GCS_MAVLINK_Copter::vehicle_system_status(): landed is standby, armed or not
-        if c.failsafe_battery:
-            state = S.MAV_STATE_CRITICAL
-        elif c.land_complete:
-            state = S.MAV_STATE_STANDBY
-        else:
-            state = S.MAV_STATE_ACTIVE
-        return mavlink.MAVLink_heartbeat_message(S.MAV_TYPE_QUADROTOR, S.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
-                                                 c.mode, state, 3)
+        base, custom_mode, state = self.vehicle.heartbeat()
+        return mavlink.MAVLink_heartbeat_message(self.vehicle.MAV_TYPE, S.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
+                                                 custom_mode, state, 3)
 
     def _autopilot_version(self):
-        major, minor, patch = VERSION
+        major, minor, patch = self.vehicle.VERSION
         sw = (major << 24) | (minor << 16) | (patch << 8) | S.FIRMWARE_VERSION_TYPE_OFFICIAL
         return mavlink.MAVLink_autopilot_version_message(CAPABILITIES, sw, 0, 0, 0, b"\0" * 8, b"\0" * 8,
                                                          b"\0" * 8, 0, 0, 0, b"\0" * 18)
 
     def _system_time(self):
-        unix_us = int((1_700_000_000.0 + self.copter.t) * 1e6)
+        unix_us = int((1_700_000_000.0 + self.vehicle.t) * 1e6)
         return mavlink.MAVLink_system_time_message(unix_us, self._boot_ms())
 
     def _sys_status(self):
-        c = self.copter
+        c = self.vehicle
         b = c.battery
-        present = SENSORS
-        healthy = SENSORS if c.position_ok else SENSORS & ~S.MAV_SYS_STATUS_SENSOR_GPS
+        present = c.SENSORS
+        healthy = present if c.position_ok else present & ~S.MAV_SYS_STATUS_SENSOR_GPS
         return mavlink.MAVLink_sys_status_message(present, present, healthy, 200, int(b.voltage * 1000),
                                                   int(b.current * 100), self._battery_level(), 0, 0, 0, 0, 0, 0)
 
     def _battery_level(self) -> int:
-        c = self.copter
+        c = self.vehicle
         cap = c.params["BATT_CAPACITY"]
         return int(max(0.0, min(100.0, 100.0 * (1.0 - c.battery.consumed_ah * 1000.0 / cap)))) if cap > 0 else -1
 
     def _battery_status(self):
-        b = self.copter.battery
+        b = self.vehicle.battery
         cells = [65535] * 10
         for i in range(3):
             cells[i] = int(b.voltage / 3 * 1000)
@@ -458,7 +436,7 @@ class Simulator:
                                                       int(b.consumed_ah * 1000), -1, self._battery_level())
 
     def _gps_raw_int(self):
-        c = self.copter
+        c = self.vehicle
         n, e, alt = c.est_pos()
         sigma = c.params["SIM_GPS_NOISE"]
         g = c.rng.gauss
@@ -472,7 +450,7 @@ class Simulator:
                                                    10 if c.gps_fix else 0)
 
     def _global_position_int(self):
-        c = self.copter
+        c = self.vehicle
         n, e, alt = c.est_pos()
         lat, lon = c.lat_lon(n, e)
         yaw = math.degrees(c.air.euler()[2]) % 360.0
@@ -481,13 +459,13 @@ class Simulator:
             int(c.air.vn * 100), int(c.air.ve * 100), int(c.air.vd * 100), int(yaw * 100))
 
     def _local_position_ned(self):
-        c = self.copter
+        c = self.vehicle
         n, e, alt = c.est_pos()
         return mavlink.MAVLink_local_position_ned_message(self._boot_ms(), n, e, -alt, c.air.vn, c.air.ve,
                                                           c.air.vd)
 
     def _attitude(self):
-        a = self.copter.air
+        a = self.vehicle.air
         roll, pitch, yaw = a.euler()
         cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
         # ATTITUDE rates are Euler-angle rates, as ArduPilot's AHRS reports them
@@ -499,29 +477,33 @@ class Simulator:
                                                 yaw_rate)
 
     def _vfr_hud(self):
-        c = self.copter
+        c = self.vehicle
         a = c.air
-        wn, we, _ = c.wind_vec
         _, _, alt = c.est_pos()
         heading = int(round(math.degrees(a.euler()[2]))) % 360
         throttle = int(round(max(0.0, min(1.0, c.throttle_out if c.armed else 0.0)) * 100))
-        return mavlink.MAVLink_vfr_hud_message(math.hypot(a.vn - wn, a.ve - we), math.hypot(a.vn, a.ve), heading,
+        return mavlink.MAVLink_vfr_hud_message(c.airspeed(), math.hypot(a.vn, a.ve), heading,
                                                throttle, c.home.alt + alt, -a.vd)
 
     def _rangefinder(self):
-        c = self.copter
+        c = self.vehicle
         d = c.rangefinder()
+        if d is None:
+            return None
         return mavlink.MAVLink_rangefinder_message(d, d / c.params["RNGFND1_SCALING"])
 
     def _distance_sensor(self):
-        c = self.copter
+        c = self.vehicle
+        d = c.rangefinder()
+        if d is None:
+            return None
         p = c.params
         return mavlink.MAVLink_distance_sensor_message(
-            self._boot_ms(), int(p["RNGFND1_MIN_CM"]), int(p["RNGFND1_MAX_CM"]), int(round(c.rangefinder() * 100)),
+            self._boot_ms(), int(p["RNGFND1_MIN_CM"]), int(p["RNGFND1_MAX_CM"]), int(round(d * 100)),
             S.MAV_DISTANCE_SENSOR_LASER, 1, int(p["RNGFND1_ORIENT"]), 0)
 
     def _ekf_status_report(self):
-        c = self.copter
+        c = self.vehicle
         flags = (S.EKF_ATTITUDE | S.EKF_VELOCITY_HORIZ | S.EKF_VELOCITY_VERT | S.EKF_POS_VERT_ABS)
         if c.position_ok:
             flags |= (S.EKF_POS_HORIZ_REL | S.EKF_POS_HORIZ_ABS | S.EKF_PRED_POS_HORIZ_REL
@@ -532,29 +514,28 @@ class Simulator:
         return mavlink.MAVLink_ekf_status_report_message(flags, 0.02, 0.05 + glitch, 0.02, 0.01, 0.0, 0.0)
 
     def _gps_global_origin(self):
-        h = self.copter.home0
+        h = self.vehicle.home0
         return mavlink.MAVLink_gps_global_origin_message(int(h.lat * 1e7), int(h.lon * 1e7), int(h.alt * 1000),
-                                                         int(self.copter.t * 1e6))
+                                                         int(self.vehicle.t * 1e6))
 
     def _home_position(self):
-        c = self.copter
+        c = self.vehicle
         h = c.home
         n, e, alt = c.est_pos()
         return mavlink.MAVLink_home_position_message(int(h.lat * 1e7), int(h.lon * 1e7), int(h.alt * 1000),
                                                      -n, -e, alt, [1.0, 0.0, 0.0, 0.0], 0, 0, 0)
 
     def _rc_channels(self):
-        c = self.copter
+        c = self.vehicle
         ch = [int(c.rc_in(i)) for i in range(1, 9)] + [0] * 10
         return mavlink.MAVLink_rc_channels_message(self._boot_ms(), 8, *ch, 255)
 
     def _servo_output_raw(self):
-        c = self.copter
-        pwm = [int(1000 + 1000 * m) if c.armed else 1000 for m in c.air.motor] + [0] * 4
-        return mavlink.MAVLink_servo_output_raw_message(int(c.t * 1e6) & 0xFFFFFFFF, 0, *pwm)
+        c = self.vehicle
+        return mavlink.MAVLink_servo_output_raw_message(int(c.t * 1e6) & 0xFFFFFFFF, 0, *c.servo_pwm())
 
     def _scaled_imu(self):
-        c = self.copter
+        c = self.vehicle
         a = c.air
         g = c.rng.gauss
         acc = [int((v / GRAVITY) * 1000 + g(0.0, 5.0)) for v in (a.fx, a.fy, a.fz)]
@@ -565,7 +546,7 @@ class Simulator:
         return mavlink.MAVLink_scaled_imu_message(self._boot_ms(), *acc, *gyr, *mag)
 
     def _scaled_pressure(self):
-        c = self.copter
+        c = self.vehicle
         alt_msl = c.home.alt - c.air.pd
         # ISA troposphere
         temp_k = 288.15 - 0.0065 * alt_msl
@@ -616,11 +597,11 @@ class Simulator:
         try:
             self.params.set(name, msg.param_value)
         except UnknownParameter:
-            self.copter.say(fw.SEVERITY_WARNING, f"Param write denied ({name})")
+            self.vehicle.say(SEVERITY_WARNING, f"Param write denied ({name})")
             return
-        self.copter.on_params_changed()
+        self.vehicle.on_params_changed()
         if name == "SIM_SPEEDUP":
-            self.anchor_wall, self.anchor_t = time.monotonic(), self.copter.t
+            self.anchor_wall, self.anchor_t = time.monotonic(), self.vehicle.t
         if was_lockstep and not self.lockstep:
             self.grant_until = None
         self.broadcast(self._param_value(self.params.index[name]))
@@ -630,7 +611,7 @@ class Simulator:
         rate = msg.req_message_rate if msg.start_stop else 0
         for g in groups:
             for name in STREAM_GROUPS.get(g, ()):
-                link.set_interval(name, 1.0 / rate if rate > 0 else 0.0, self.copter.t)
+                link.set_interval(name, 1.0 / rate if rate > 0 else 0.0, self.vehicle.t)
 
     def _on_command_long(self, link, msg) -> None:
         p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
@@ -646,29 +627,17 @@ class Simulator:
 
     def command(self, link: Link, cmd: int, p: tuple, frame: int | None) -> int | None:
         """Execute a COMMAND_LONG/COMMAND_INT; the MAV_RESULT to ACK, or None when already acknowledged."""
-        c = self.copter
+        c = self.vehicle
         if cmd == S.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] == 1:
-                return ACCEPTED if c.arm(force=p[1] == fw.FORCE_ARM_MAGIC) else FAILED
+                return ACCEPTED if c.arm(force=p[1] == FORCE_ARM_MAGIC) else FAILED
             if p[0] == 0:
-                return ACCEPTED if c.disarm(force=p[1] == fw.FORCE_DISARM_MAGIC) else FAILED
+                return ACCEPTED if c.disarm(force=p[1] == FORCE_DISARM_MAGIC) else FAILED
             return UNSUPPORTED
         if cmd == S.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return UNSUPPORTED
             return ACCEPTED if c.set_mode(int(p[1])) else FAILED
-        if cmd == S.MAV_CMD_NAV_TAKEOFF:
-            return ACCEPTED if c.takeoff(p[6]) else FAILED
-        if cmd == S.MAV_CMD_NAV_LAND:
-            return ACCEPTED if c.set_mode(fw.LAND) else FAILED
-        if cmd == S.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return ACCEPTED if c.set_mode(fw.RTL) else FAILED
-        if cmd == S.MAV_CMD_NAV_LOITER_UNLIM:
-            return ACCEPTED if c.set_mode(fw.LOITER) else FAILED
-        if cmd == S.MAV_CMD_CONDITION_YAW:
-            return ACCEPTED if c.condition_yaw(p[0], p[1], p[2], p[3] != 0) else FAILED
-        if cmd == S.MAV_CMD_DO_CHANGE_SPEED:
-            return ACCEPTED if c.change_speed(int(p[0]), p[1]) else FAILED
         if cmd == S.MAV_CMD_DO_SET_HOME:
             if p[0] == 1:
                 n, e, alt = c.est_pos()
@@ -678,12 +647,6 @@ class Simulator:
                 scale = 1e-7 if frame is not None else 1.0
                 c.set_home(p[4] * scale, p[5] * scale, p[6])
             return ACCEPTED
-        if cmd == S.MAV_CMD_DO_REPOSITION:
-            if c.mode != fw.GUIDED:
-                return FAILED
-            n, e = c.ne_of(p[4] * 1e-7, p[5] * 1e-7) if frame is not None else c.ne_of(p[4], p[5])
-            alt = p[6] - c.home.alt if frame == S.MAV_FRAME_GLOBAL_INT else p[6]
-            return ACCEPTED if c.guided_position(n, e, alt) else FAILED
         if cmd == S.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             return self._ack_then_send(link, cmd, self._autopilot_version())
         if cmd == S.MAV_CMD_REQUEST_MESSAGE:
@@ -717,8 +680,8 @@ class Simulator:
             self.reboot()
             return None
         if cmd == S.MAV_CMD_DO_SEND_BANNER:
-            c.say(fw.SEVERITY_INFO, "ArduCopter V%d.%d.%d (uav-sim)" % VERSION)
-            c.say(fw.SEVERITY_INFO, "Frame: QUAD/X")
+            c.say(SEVERITY_INFO, "%s V%d.%d.%d (uav-sim)" % (c.FIRMWARE, *c.VERSION))
+            c.say(SEVERITY_INFO, f"Frame: {c.FRAME}")
             return ACCEPTED
         if cmd == MAV_CMD_USER_1:
             if not self.lockstep or p[0] <= 0:
@@ -726,7 +689,8 @@ class Simulator:
             self.grant_until = c.t + round(p[0] / DT) * DT
             self.anchor_wall, self.anchor_t = time.monotonic(), c.t
             return ACCEPTED
-        return UNSUPPORTED
+        result = c.command(cmd, p, frame)
+        return UNSUPPORTED if result is None else result
 
     def _ack_then_send(self, link: Link, cmd: int, reply) -> None:
         """ArduPilot ACKs a message request at once and sends the message after it, from its stream queue."""
@@ -734,12 +698,12 @@ class Simulator:
         link.send(reply)
 
     def _on_set_mode(self, link, msg) -> None:
-        ok = msg.base_mode & S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and self.copter.set_mode(msg.custom_mode)
+        ok = msg.base_mode & S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and self.vehicle.set_mode(msg.custom_mode)
         link.send(mavlink.MAVLink_command_ack_message(S.MAV_CMD_DO_SET_MODE, ACCEPTED if ok else FAILED, 0, 0,
                                                       msg.get_srcSystem(), msg.get_srcComponent()))
 
     def _on_rc_channels_override(self, link, msg) -> None:
-        c = self.copter
+        c = self.vehicle
         for i in range(8):
             v = getattr(msg, f"chan{i + 1}_raw")
             if v == 65535:
@@ -748,7 +712,7 @@ class Simulator:
             c.rc_override_t[i] = c.t
 
     def _on_set_position_target_local_ned(self, link, msg) -> None:
-        c = self.copter
+        c = self.vehicle
         mask = msg.type_mask
         yaw = None if mask & 1024 else msg.yaw
         yaw_rate = None if mask & 2048 else msg.yaw_rate
@@ -772,7 +736,7 @@ class Simulator:
             c.guided_velocity(vx, vy, msg.vz, yaw, yaw_rate)
 
     def _on_set_position_target_global_int(self, link, msg) -> None:
-        c = self.copter
+        c = self.vehicle
         mask = msg.type_mask
         yaw = None if mask & 1024 else msg.yaw
         yaw_rate = None if mask & 2048 else msg.yaw_rate
@@ -784,14 +748,14 @@ class Simulator:
             c.guided_velocity(msg.vx, msg.vy, msg.vz, yaw, yaw_rate)
 
     def _on_set_attitude_target(self, link, msg) -> None:
-        c = self.copter
+        c = self.vehicle
         w, x, y, z = msg.q
         roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
         pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
         yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
         if msg.type_mask & 128:
             roll, pitch, _ = c.air.euler()
-            yaw = c.att.yaw_target + (0.0 if msg.type_mask & 4 else msg.body_yaw_rate * DT)
+            yaw = c.yaw_target + (0.0 if msg.type_mask & 4 else msg.body_yaw_rate * DT)
         thrust = 0.5 if msg.type_mask & 64 else msg.thrust
         c.guided_attitude(roll, pitch, yaw, thrust)
 
@@ -801,16 +765,16 @@ class Simulator:
                                                             msg.mission_type))
             return
         link.send(mavlink.MAVLink_mission_count_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                        1 + len(self.mission), 0))
+                                                        1 + len(self.vehicle.mission), 0))
 
     def _mission_item(self, seq: int):
-        h = self.copter.home
+        h = self.vehicle.home
         if seq == 0:
             return (S.MAV_FRAME_GLOBAL, S.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.0, 0.0, h.lat, h.lon, h.alt)
-        return self.mission[seq - 1]
+        return self.vehicle.mission[seq - 1]
 
     def _on_mission_request_int(self, link, msg) -> None:
-        if msg.seq > len(self.mission):
+        if msg.seq > len(self.vehicle.mission):
             return
         frame, cmd, p1, p2, p3, p4, x, y, z = self._mission_item(msg.seq)
         link.send(mavlink.MAVLink_mission_item_int_message(
@@ -818,7 +782,7 @@ class Simulator:
             int(round(x * 1e7)), int(round(y * 1e7)), z, 0))
 
     def _on_mission_request(self, link, msg) -> None:
-        if msg.seq > len(self.mission):
+        if msg.seq > len(self.vehicle.mission):
             return
         frame, cmd, p1, p2, p3, p4, x, y, z = self._mission_item(msg.seq)
         link.send(mavlink.MAVLink_mission_item_message(msg.get_srcSystem(), msg.get_srcComponent(), msg.seq,
@@ -826,7 +790,7 @@ class Simulator:
 
     def _on_mission_count(self, link, msg) -> None:
         if msg.count <= 1:
-            self.mission = []
+            self.vehicle.mission = []
             self._mission_ack(link, msg, S.MAV_MISSION_ACCEPTED)
             return
         self.upload = (link, msg.count, [])
@@ -842,7 +806,7 @@ class Simulator:
         self._mission_item_in(link, msg, msg.x, msg.y)
 
     def _mission_item_in(self, link, msg, lat: float, lon: float) -> None:
-        c = self.copter
+        c = self.vehicle
         if msg.current == 2:  # a GUIDED "go to" (DroneKit simple_goto)
             n, e = c.ne_of(lat, lon)
             alt = msg.z - c.home.alt if msg.frame in (S.MAV_FRAME_GLOBAL, S.MAV_FRAME_GLOBAL_INT) else msg.z
@@ -858,7 +822,7 @@ class Simulator:
             items.append((msg.frame, msg.command, msg.param1, msg.param2, msg.param3, msg.param4, lat, lon, msg.z))
         nxt = msg.seq + 1
         if nxt >= count:
-            self.mission = items
+            self.vehicle.mission = items
             self.upload = None
             self._mission_ack(link, msg, S.MAV_MISSION_ACCEPTED)
         else:
@@ -866,5 +830,5 @@ class Simulator:
                                                                   nxt, 0))
 
     def _on_mission_clear_all(self, link, msg) -> None:
-        self.mission = []
+        self.vehicle.mission = []
         self._mission_ack(link, msg, S.MAV_MISSION_ACCEPTED)

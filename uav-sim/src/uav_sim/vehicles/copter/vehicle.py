@@ -7,21 +7,21 @@ from __future__ import annotations
 
 import math
 import random
-from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from uav_sim.control import (CM, AttitudeController, Gains, PositionController, accel_to_lean, clamp,
-                             sqrt_controller, wrap_pi)
-from uav_sim.faults import BY_NAME as FAULTS
+from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.physics import DT, GRAVITY, Airframe, Battery, Wind
+from uav_sim.vehicles.base import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle
+from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
+from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
+from uav_sim.vehicles.copter.params import copter_params
+from uav_sim.vehicles.copter.physics import CURRENT_AVIONICS, Airframe, battery_current
+from uav_sim.world import DT, GRAVITY, Battery, Home, Wind
 
-EARTH_RADIUS = 6378137.0  # m
-GPS_FIX_AFTER = 1.0  # s of vehicle time before the GPS reports a 3D fix
+S = mavlink
 PREARM_REPORT_PERIOD = 30.0  # s between "PreArm:" reports while disarmed and not armable (PREARM_DISPLAY_PERIOD)
 ATTITUDE_READY_AFTER = 2.0  # s before the EKF attitude is good (arming in any mode allowed)
-POSITION_READY_AFTER = 4.0  # s before the EKF has an absolute position (arming in GPS modes allowed)
 LAND_DETECT_SECONDS = 1.0  # LAND_DETECTOR_TRIGGER_SEC
 # the crash check of ArduCopter 4.5.6 (ArduCopter/crash_check.cpp)
 CRASH_ANGLE_DEG = 30.0  # CRASH_CHECK_ANGLE_DEVIATION_DEG: attitude error beyond which control is lost
@@ -35,8 +35,6 @@ FLIP_RATE = math.radians(400.0)  # FLIP_ROTATION_RATE
 FLIP_TIMEOUT = 2.5  # s
 YAW_ACCEL = math.radians(90.0)  # rad/s/s, heading acceleration of autonomous yaw
 YAW_SLEW_DEFAULT_DEGS = 60.0  # deg/s of CONDITION_YAW without a rate
-FORCE_ARM_MAGIC = 2989.0
-FORCE_DISARM_MAGIC = 21196.0
 
 MODE_NUMBERS = dict(mavlink.enums["COPTER_MODE"].items())
 STABILIZE, ALT_HOLD, AUTO, GUIDED, LOITER, RTL, CIRCLE, LAND, DRIFT, FLIP, POSHOLD, BRAKE = (
@@ -49,19 +47,13 @@ GUIDED_FLAG_MODES = {AUTO, RTL, LOITER, GUIDED, CIRCLE, POSHOLD, BRAKE}  # HEART
 MANUAL_THROTTLE = {STABILIZE, DRIFT}
 ARMABLE = {STABILIZE, ALT_HOLD, GUIDED, LOITER, DRIFT, POSHOLD}
 ALLOWS_FLIP = {STABILIZE, ALT_HOLD}
-
-SEVERITY_INFO = mavlink.MAV_SEVERITY_INFO
-SEVERITY_WARNING = mavlink.MAV_SEVERITY_WARNING
-SEVERITY_CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
-SEVERITY_EMERGENCY = mavlink.MAV_SEVERITY_EMERGENCY
-
-
-@dataclass
-class Home:
-    lat: float
-    lon: float
-    alt: float  # m AMSL
-    heading: float  # deg
+SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
+           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_GPS
+           | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+           | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+           | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+           | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_AHRS)
+ACCEPTED, FAILED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED
 
 
 def rc_stick(pwm: float, dead_zone: float = 20.0) -> float:
@@ -72,16 +64,27 @@ def rc_stick(pwm: float, dead_zone: float = 20.0) -> float:
     return clamp((v - math.copysign(dead_zone, v)) / (500.0 - dead_zone), -1.0, 1.0)
 
 
-class Copter:
+class Copter(Vehicle):
+    FIRMWARE = "ArduCopter"
+    VERSION = (4, 5, 6)
+    FRAME = "QUAD/X"
+    MAV_TYPE = S.MAV_TYPE_QUADROTOR
+    SENSORS = SENSORS
+    FAULTS = FAULT_LIST
+    MODE_NAMES = MODE_NAMES
+
+    default_params = staticmethod(copter_params)
+
     def __init__(self, home: Home, params: ParamStore | None = None) -> None:
-        self.params = params or ParamStore()
+        self.params = params or copter_params()
         self.home0 = home
         self.gains = Gains()
         self.att = AttitudeController(self.gains)
         self.pos = PositionController(self.gains)
         self.air = Airframe()
-        self.battery = Battery()
+        self.battery = Battery(CURRENT_AVIONICS)
         self.texts: list[tuple[int, str]] = []
+        self.mission: list = []  # uploaded items (stored, not flown), kept across reboots
         self.reboot()
 
     # ---------------------------------------------------------------------------------------------------
@@ -148,39 +151,11 @@ class Copter:
         self.speed_up = p["WPNAV_SPEED_UP"] * CM
         self.speed_dn = p["WPNAV_SPEED_DN"] * CM
 
-    def say(self, severity: int, text: str) -> None:
-        self.texts.append((severity, text))
-
     # -- estimates -------------------------------------------------------------------------------------
-    @property
-    def gps_fix(self) -> bool:
-        return self.t >= GPS_FIX_AFTER
-
-    @property
-    def position_ok(self) -> bool:
-        return self.t >= POSITION_READY_AFTER
-
     def est_pos(self) -> tuple[float, float, float]:
         """EKF position: north, east (m from home) and altitude above home (m)."""
         a = self.air
         return a.pn + self.glitch_n, a.pe, -a.pd
-
-    def lat_lon(self, n: float, e: float) -> tuple[float, float]:
-        lat = self.home.lat + math.degrees(n / EARTH_RADIUS)
-        lon = self.home.lon + math.degrees(e / (EARTH_RADIUS * math.cos(math.radians(self.home.lat))))
-        return lat, lon
-
-    def ne_of(self, lat: float, lon: float) -> tuple[float, float]:
-        n = math.radians(lat - self.home.lat) * EARTH_RADIUS
-        e = math.radians(lon - self.home.lon) * EARTH_RADIUS * math.cos(math.radians(self.home.lat))
-        return n, e
-
-    def rc_in(self, ch: int) -> float:
-        """Channel ch (1-based) PWM: a live override wins over the (centred) simulated transmitter."""
-        i = ch - 1
-        if self.rc_override[i] and self.t - self.rc_override_t[i] <= self.params["RC_OVERRIDE_TIME"]:
-            return self.rc_override[i]
-        return self.rc[i]
 
     def rangefinder(self) -> float:
         """Rangefinder reading in m (faults applied), clipped to its range."""
@@ -340,14 +315,55 @@ class Copter:
             return False
         return True
 
-    def set_home(self, lat: float, lon: float, alt: float) -> None:
-        n, e = self.ne_of(lat, lon)
-        # keep the vehicle where it is: the local frame follows home
-        self.air.pn -= n
-        self.air.pe -= e
-        self.air.pd += alt - self.home.alt
-        self.home = Home(lat, lon, alt, self.home.heading)
-        self.home_sent = False
+    # -- the server's interface ------------------------------------------------------------------------
+    def heartbeat(self) -> tuple[int, int, int]:
+        """HEARTBEAT base_mode, custom_mode and system_status."""
+        # as GCS_MAVLINK_Copter::base_mode(): a copter always reports manual input and stabilisation
+        base = (S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | S.MAV_MODE_FLAG_STABILIZE_ENABLED
+                | S.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+        if self.mode in GUIDED_FLAG_MODES:
+            base |= S.MAV_MODE_FLAG_GUIDED_ENABLED
+        if self.armed:
+            base |= S.MAV_MODE_FLAG_SAFETY_ARMED
+        # as GCS_MAVLINK_Copter::vehicle_system_status(): landed is standby, armed or not
+        if self.failsafe_battery:
+            state = S.MAV_STATE_CRITICAL
+        elif self.land_complete:
+            state = S.MAV_STATE_STANDBY
+        else:
+            state = S.MAV_STATE_ACTIVE
+        return base, self.mode, state
+
+    def command(self, cmd: int, p: tuple, frame: int | None) -> int | None:
+        """The MAV_RESULT of a vehicle command (COMMAND_LONG/INT parameters p), None if not one of them."""
+        if cmd == S.MAV_CMD_NAV_TAKEOFF:
+            return ACCEPTED if self.takeoff(p[6]) else FAILED
+        if cmd == S.MAV_CMD_NAV_LAND:
+            return ACCEPTED if self.set_mode(LAND) else FAILED
+        if cmd == S.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return ACCEPTED if self.set_mode(RTL) else FAILED
+        if cmd == S.MAV_CMD_NAV_LOITER_UNLIM:
+            return ACCEPTED if self.set_mode(LOITER) else FAILED
+        if cmd == S.MAV_CMD_CONDITION_YAW:
+            return ACCEPTED if self.condition_yaw(p[0], p[1], p[2], p[3] != 0) else FAILED
+        if cmd == S.MAV_CMD_DO_CHANGE_SPEED:
+            return ACCEPTED if self.change_speed(int(p[0]), p[1]) else FAILED
+        if cmd == S.MAV_CMD_DO_REPOSITION:
+            if self.mode != GUIDED:
+                return FAILED
+            n, e = self.ne_of(p[4] * 1e-7, p[5] * 1e-7) if frame is not None else self.ne_of(p[4], p[5])
+            alt = p[6] - self.home.alt if frame == S.MAV_FRAME_GLOBAL_INT else p[6]
+            return ACCEPTED if self.guided_position(n, e, alt) else FAILED
+        return None
+
+    @property
+    def yaw_target(self) -> float:
+        """rad, the heading the attitude controller holds (SET_ATTITUDE_TARGET without an attitude keeps it)."""
+        return self.att.yaw_target
+
+    def servo_pwm(self) -> list[int]:
+        """SERVO_OUTPUT_RAW channels 1-8."""
+        return [int(1000 + 1000 * m) if self.armed else 1000 for m in self.air.motor] + [0] * 4
 
     # -- mode machinery --------------------------------------------------------------------------------
     def _set_yaw_mode(self, yaw: float | None, yaw_rate: float | None, travel: bool) -> None:
@@ -420,7 +436,7 @@ class Copter:
         self.accel_ef = (fn + k * (a.r00 * a.fx + a.r01 * a.fy + a.r02 * a.fz - fn),
                          fe + k * (a.r10 * a.fx + a.r11 * a.fy + a.r12 * a.fz - fe),
                          fd + k * (world_fd + GRAVITY - fd))
-        self.battery.step(a.total_motor_output(), DT)
+        self.battery.step(battery_current(a.total_motor_output()), DT)
         if self.armed:
             self._land_detector()
             self._crash_check(roll, pitch)

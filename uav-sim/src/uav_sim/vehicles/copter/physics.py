@@ -1,4 +1,4 @@
-"""Rigid-body quad-X physics, wind and battery, on plain floats (numpy on 3-vectors is slower in the hot loop).
+"""Rigid-body quad-X physics and its battery draw, on plain floats (numpy on 3-vectors is slower in the hot loop).
 
 Frames: NED world (north, east, down, metres from home), FRD body. Attitude is a unit quaternion (w, x, y, z)
 body-to-world. One explicit (semi-implicit Euler) step of ``DT`` seconds; all randomness from the RNG passed in.
@@ -6,10 +6,10 @@ body-to-world. One explicit (semi-implicit Euler) step of ``DT`` seconds; all ra
 from __future__ import annotations
 
 import math
-import random
 
-GRAVITY = 9.80665  # m/s/s
-DT = 1.0 / 200.0  # s, fixed step of physics and controllers (half ArduCopter's loop rate, for speed)
+from uav_sim.maths import quat_from_euler
+from uav_sim.world import DT, GRAVITY
+
 MASS = 1.5  # kg
 ARM_LENGTH = 0.25  # m, centre to motor
 INERTIA_XX = 0.015  # kg m^2
@@ -24,8 +24,6 @@ DRAG_QUADRATIC = 0.03  # N per (m/s)^2 (body drag)
 ROT_DAMPING = 0.002  # N m per rad/s of aerodynamic rotational damping
 IMPACT_TIPOVER_SPEED = 4.0  # m/s, vertical touchdown speed that tips the frame over
 GROUND_FRICTION_DECEL = 6.0  # m/s/s, horizontal deceleration while resting on the ground
-BATT_CELLS = 3
-BATT_RESISTANCE = 0.03  # ohm, internal resistance that sags the voltage under load
 CURRENT_AT_HOVER = 14.0  # A drawn by all motors at hover output
 CURRENT_AVIONICS = 0.6  # A drawn always
 # Quad-X motors in ArduPilot order: (angle from the nose in deg, +1 counter-clockwise propeller)
@@ -37,14 +35,6 @@ MOTOR_X0, MOTOR_X1, MOTOR_X2, MOTOR_X3 = MOTOR_X
 MOTOR_Y0, MOTOR_Y1, MOTOR_Y2, MOTOR_Y3 = MOTOR_Y
 MOTOR_DIR0, MOTOR_DIR1, MOTOR_DIR2, MOTOR_DIR3 = MOTOR_DIR
 MOTOR_LAG = DT / MOTOR_TAU  # fraction of the command error a motor closes per step
-
-
-def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
 
 
 class Airframe:
@@ -192,79 +182,8 @@ class Airframe:
         self._update_rotation()
 
 
-class Wind:
-    """Mean wind plus first-order turbulence; gusts when the GUST fault is on."""
-
-    GUST_SPEED_MIN = 10.0  # m/s
-    GUST_SPEED_MAX = 14.0  # m/s
-    GUST_INTERVAL_MIN = 4.0  # s between gust onsets
-    GUST_INTERVAL_MAX = 8.0  # s
-    GUST_DURATION = 1.5  # s
-    TURB_TAU = 2.0  # s, correlation time of the turbulence
-
-    def __init__(self, rng: random.Random) -> None:
-        self.rng = rng
-        self.turb_n = self.turb_e = self.turb_d = 0.0
-        self.gust_n = self.gust_e = 0.0
-        self.next_gust = rng.uniform(self.GUST_INTERVAL_MIN, self.GUST_INTERVAL_MAX)
-        self.gust_end = 0.0
-
-    def update(self, t: float, speed: float, from_deg: float, turbulence: float, gusts: bool
-               ) -> tuple[float, float, float]:
-        to_rad = math.radians(from_deg + 180.0)
-        n, e = speed * math.cos(to_rad), speed * math.sin(to_rad)
-        if turbulence > 0.0:
-            a = DT / self.TURB_TAU
-            s = turbulence * math.sqrt(2.0 * a)
-            g = self.rng.gauss
-            self.turb_n += -a * self.turb_n + s * g(0.0, 1.0)
-            self.turb_e += -a * self.turb_e + s * g(0.0, 1.0)
-            self.turb_d += -a * self.turb_d + 0.3 * s * g(0.0, 1.0)
-        if gusts:
-            if t >= self.next_gust:
-                heading = self.rng.uniform(0.0, 2.0 * math.pi)
-                strength = self.rng.uniform(self.GUST_SPEED_MIN, self.GUST_SPEED_MAX)
-                self.gust_n, self.gust_e = strength * math.cos(heading), strength * math.sin(heading)
-                self.gust_end = t + self.GUST_DURATION
-                self.next_gust = t + self.rng.uniform(self.GUST_INTERVAL_MIN, self.GUST_INTERVAL_MAX)
-            if t < self.gust_end:
-                n += self.gust_n
-                e += self.gust_e
-        return n + self.turb_n, e + self.turb_e, self.turb_d
-
-
-class Battery:
-    """LiPo pack: open-circuit voltage from charge state, sag through internal resistance."""
-
-    # (state of charge, open-circuit volts per cell), from a typical LiPo discharge curve
-    OCV_CURVE = ((0.0, 3.0), (0.05, 3.3), (0.1, 3.55), (0.2, 3.68), (0.4, 3.78), (0.6, 3.88), (0.8, 4.0),
-                 (1.0, 4.2))
-
-    OCV_SEGMENTS = tuple(zip(OCV_CURVE, OCV_CURVE[1:]))
-
-    def __init__(self) -> None:
-        self.reset(3.3, 12.6)
-
-    def reset(self, capacity_ah: float, full_voltage: float) -> None:
-        self.capacity_ah = capacity_ah
-        self.full_voltage = full_voltage
-        self.consumed_ah = 0.0
-        self.current = CURRENT_AVIONICS
-        self.voltage = full_voltage
-
-    def soc(self) -> float:
-        return max(0.0, 1.0 - self.consumed_ah / self.capacity_ah)
-
-    def step(self, motor_output_sum: float, dt: float) -> None:
-        per_motor = motor_output_sum / 4.0
-        # electrical power grows with thrust^1.5; thrust is linear in output
-        self.current = CURRENT_AVIONICS + CURRENT_AT_HOVER * (per_motor / HOVER_OUTPUT) ** 1.5
-        self.consumed_ah += self.current * dt / 3600.0
-        soc = self.soc()
-        cell = self.OCV_CURVE[0][1]
-        for (s0, v0), (s1, v1) in self.OCV_SEGMENTS:
-            if soc <= s1:
-                cell = v0 + (v1 - v0) * (soc - s0) / (s1 - s0)
-                break
-        ocv = cell * BATT_CELLS * self.full_voltage / (4.2 * BATT_CELLS)
-        self.voltage = max(0.0, ocv - self.current * BATT_RESISTANCE)
+def battery_current(motor_output_sum: float) -> float:
+    """A drawn by the avionics and the four motors: electrical power grows with thrust^1.5, thrust is linear
+    in output."""
+    per_motor = motor_output_sum / 4.0
+    return CURRENT_AVIONICS + CURRENT_AT_HOVER * (per_motor / HOVER_OUTPUT) ** 1.5

@@ -1,4 +1,4 @@
-"""Injectable faults: each is a defect a tester should find, off by default.
+"""Injectable faults of the copter: each is a defect a tester should find, off by default.
 
 A fault is switched by its parameter (PARAM_SET ``SIM_FLT_...`` 1) or the CLI flag ``--fault NAME``.
 MAVLink parameter names hold 16 characters, so the parameter names are abbreviations of the fault names.
@@ -6,15 +6,7 @@ uav-sim/README.md documents what each does and the constraint that exposes it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-
-@dataclass(frozen=True)
-class Fault:
-    name: str
-    param: str
-    summary: str
-
+from uav_sim.vehicles import Fault
 
 FAULTS = (
     Fault("TAKEOFF_OVERSHOOT", "SIM_FLT_TKOF_OS", "take-off climbs 40% (at least 4 m) above the target altitude"),
@@ -30,11 +22,3 @@ FAULTS = (
 
 BY_NAME = {f.name: f for f in FAULTS}
 
-
-def fault_param(name: str) -> str:
-    """The parameter of fault ``name``; raises ValueError naming the known faults."""
-    try:
-        return BY_NAME[name.upper()].param
-    except KeyError:
-        known = ", ".join(f.name for f in FAULTS)
-        raise ValueError(f"unknown fault {name!r}; known faults: {known}") from None

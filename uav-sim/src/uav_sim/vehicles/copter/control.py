@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import math
 
-from uav_sim.physics import DT, GRAVITY
+from uav_sim.maths import clamp, sqrt_controller, wrap_pi
+from uav_sim.world import DT, GRAVITY
 
 CM = 0.01  # m per cm
 CDEG = math.radians(0.01)  # rad per centidegree
@@ -15,26 +16,6 @@ RATE_LIMIT_RP = math.radians(360.0)  # rad/s, roll/pitch rate demand limit of th
 YAW_RATE_ERROR_FILTER_HZ = 0.0  # no error filter: the simulated gyro is clean enough
 ACCEL_Z_ERROR_FILTER_HZ = 20.0  # PSC_ACCZ_FLTE default
 ACCEL_XY_MAX = 9.0  # m/s/s horizontal acceleration limit before the lean-angle limit
-
-
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def clamp(v: float, lo: float, hi: float) -> float:
-    return lo if v < lo else hi if v > hi else v
-
-
-def sqrt_controller(error: float, p: float, accel: float) -> float:
-    """ArduPilot's sqrt_controller: linear P near the target, constant deceleration beyond."""
-    if accel <= 0.0 or p <= 0.0:
-        return error * p
-    linear = accel / (p * p)
-    if error > linear:
-        return math.sqrt(2.0 * accel * (error - linear / 2.0))
-    if error < -linear:
-        return -math.sqrt(2.0 * accel * (-error - linear / 2.0))
-    return error * p
 
 
 class Gains:

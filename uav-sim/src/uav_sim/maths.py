@@ -1,0 +1,32 @@
+"""Small numeric helpers of the controllers of every vehicle (ArduPilot's names where it has them)."""
+from __future__ import annotations
+
+import math
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def clamp(v: float, lo: float, hi: float) -> float:
+    return lo if v < lo else hi if v > hi else v
+
+
+def sqrt_controller(error: float, p: float, accel: float) -> float:
+    """ArduPilot's sqrt_controller: linear P near the target, constant deceleration beyond."""
+    if accel <= 0.0 or p <= 0.0:
+        return error * p
+    linear = accel / (p * p)
+    if error > linear:
+        return math.sqrt(2.0 * accel * (error - linear / 2.0))
+    if error < -linear:
+        return -math.sqrt(2.0 * accel * (-error - linear / 2.0))
+    return error * p
+
+
+def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)

@@ -1,0 +1,82 @@
+"""The interface between the server and a vehicle, and what every vehicle does alike.
+
+The server (``uav_sim/server.py``) builds MAVLink messages from a vehicle's state (``t``, ``air``, ``battery``,
+``est_pos()``, ``airspeed()``, ...), routes commands to it (``arm``, ``set_mode``, ``command``, ``guided_*``) and
+broadcasts what it says (``texts``). A vehicle class names its firmware, MAV_TYPE, modes, parameters and faults.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from uav_sim.params import ParamStore
+from uav_sim.world import Home, lat_lon_of, ne_of
+
+SEVERITY_INFO = mavlink.MAV_SEVERITY_INFO
+SEVERITY_NOTICE = mavlink.MAV_SEVERITY_NOTICE
+SEVERITY_WARNING = mavlink.MAV_SEVERITY_WARNING
+SEVERITY_CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
+SEVERITY_EMERGENCY = mavlink.MAV_SEVERITY_EMERGENCY
+FORCE_ARM_MAGIC = 2989.0  # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips the arming checks
+FORCE_DISARM_MAGIC = 21196.0  # param2 that disarms in flight
+
+
+class Vehicle:
+    FIRMWARE = ""  # "ArduCopter": the banner's and the version's firmware name
+    VERSION = (0, 0, 0)  # the release the vehicle answers as (the SITL it is checked against)
+    FRAME = ""  # the banner's "Frame:" line
+    MAV_TYPE = mavlink.MAV_TYPE_GENERIC
+    SENSORS = 0  # SYS_STATUS sensor bits present and enabled
+    FAULTS: tuple = ()
+    MODE_NAMES: dict[int, str] = {}
+    GPS_FIX_AFTER = 1.0  # s of vehicle time before the GPS reports a 3D fix
+    POSITION_READY_AFTER = 4.0  # s before the EKF has an absolute position
+    glitch_n = 0.0  # m, north error of the position estimate (the copter's GPS_GLITCH fault)
+
+    @staticmethod
+    def default_params() -> ParamStore:
+        raise NotImplementedError
+
+    def say(self, severity: int, text: str) -> None:
+        self.texts.append((severity, text))
+
+    @property
+    def gps_fix(self) -> bool:
+        return self.t >= self.GPS_FIX_AFTER
+
+    @property
+    def position_ok(self) -> bool:
+        return self.t >= self.POSITION_READY_AFTER
+
+    def lat_lon(self, n: float, e: float) -> tuple[float, float]:
+        return lat_lon_of(self.home, n, e)
+
+    def ne_of(self, lat: float, lon: float) -> tuple[float, float]:
+        return ne_of(self.home, lat, lon)
+
+    def rc_in(self, ch: int) -> float:
+        """Channel ch (1-based) PWM: a live override wins over the simulated transmitter."""
+        i = ch - 1
+        if self.rc_override[i] and self.t - self.rc_override_t[i] <= self.params["RC_OVERRIDE_TIME"]:
+            return self.rc_override[i]
+        return self.rc[i]
+
+    def set_home(self, lat: float, lon: float, alt: float) -> None:
+        n, e = self.ne_of(lat, lon)
+        # keep the vehicle where it is: the local frame follows home
+        self.air.pn -= n
+        self.air.pe -= e
+        self.air.pd += alt - self.home.alt
+        self.home = Home(lat, lon, alt, self.home.heading)
+        self.home_sent = False
+
+    def airspeed(self) -> float:
+        """m/s, VFR_HUD.airspeed: the speed through the air (wind_vec is the wind at the vehicle)."""
+        a = self.air
+        wn, we, _ = self.wind_vec
+        return math.hypot(a.vn - wn, a.ve - we)
+
+    def rangefinder(self) -> float | None:
+        """m, the downward rangefinder's reading, or None without one."""
+        return None
