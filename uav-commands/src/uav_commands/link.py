@@ -3,8 +3,8 @@
 DroneKit's own ``connect`` waits for ever when the vehicle sends HEARTBEATs but never its parameters, so
 :class:`UastVehicle` replaces ``Vehicle.initialize`` with a version whose every stage has a wall-time budget, and
 adds what the command layer needs on top of DroneKit: vehicle time, COMMAND_ACKs, STATUSTEXTs, the newest
-message of each type, and a link watchdog (no HEARTBEAT for :data:`LINK_TIMEOUT` wall seconds ->
-:class:`VehicleLost`).
+message of each type, and a link watchdog (the link closed by the vehicle, at once, or no HEARTBEAT for
+:data:`LINK_TIMEOUT` wall seconds -> :class:`VehicleLost`).
 
 Wall time appears here only as a link watchdog; everything that flies waits on vehicle time (:meth:`advance_to`).
 """
@@ -66,6 +66,28 @@ def result_name(result: int) -> str:
     return entry.name.removeprefix("MAV_RESULT_") if entry else f"RESULT_{result}"
 
 
+def _end_on_close(master: Any, closed: Callable[[str], None]) -> None:
+    """Make a pymavlink TCP (or Unix-socket) link end the moment its peer closes it, instead of printing
+    "EOF on TCP socket" and returning no data on every read for ever: without ``autoreconnect``, mavtcp calls
+    ``handle_eof`` on a read of 0 bytes and ``handle_disconnect`` on ECONNRESET/EPIPE, prints, and carries on,
+    so DroneKit's reader spins on the dead socket (400,000 lines in 3 s) until the HEARTBEAT watchdog fires.
+    These two public methods are the hooks mavtcp offers for exactly these events (mavuds overrides them), and
+    the connection is made inside ``dronekit.connect``, so they are replaced on the instance: each reports the
+    closure through ``closed`` and raises :class:`VehicleLost`, an ``OSError``, which ends DroneKit's reader
+    (or writer) thread the way DroneKit ends it on any socket error (``_alive`` False, no log line).
+    A serial link that drops needs nothing: pyserial raises ``SerialException`` (an ``OSError``) on the read."""
+    if not isinstance(master, mavutil.mavtcp):
+        return
+
+    def hook(what: str) -> Callable[[], None]:
+        def end() -> None:
+            closed(what)
+            raise VehicleLost(what)
+        return end
+    master.handle_eof = hook("EOF: the vehicle closed the connection")
+    master.handle_disconnect = hook("the connection was reset")
+
+
 def _read_tcp_in_chunks(master: Any) -> None:
     """Make a pymavlink TCP link read whatever the socket holds instead of the next message's bytes_needed(),
     which costs two or more recv calls per message. The parser keeps the surplus and hands out the buffered
@@ -81,8 +103,11 @@ class UastVehicle(dronekit.Vehicle):
 
     def __init__(self, handler: Any) -> None:
         super().__init__(handler)
-        _read_tcp_in_chunks(handler.master)
         self._cond = threading.Condition()
+        self._closed_reason: str | None = None
+        """Why the peer closed the link (EOF, reset), set by the reader thread the moment it happens."""
+        _end_on_close(handler.master, self._link_closed)
+        _read_tcp_in_chunks(handler.master)
         self._latest: dict[str, Any] = {}
         self._arrived_ms: dict[str, int] = {}
         """Vehicle time (ms) at which the newest message of each type arrived."""
@@ -200,8 +225,17 @@ class UastVehicle(dronekit.Vehicle):
 
     # --- the link watchdog ---------------------------------------------------------------------------------
 
+    def _link_closed(self, reason: str) -> None:
+        """The peer closed the link: wake every waiter, which then raises :class:`VehicleLost` at once."""
+        with self._cond:
+            self._closed_reason = reason
+            self._cond.notify_all()
+
     def check_link(self) -> None:
-        """Raise :class:`VehicleLost` if the socket died or no HEARTBEAT came for :data:`LINK_TIMEOUT` s."""
+        """Raise :class:`VehicleLost` if the link closed (EOF, reset, a serial device gone: at once) or no
+        HEARTBEAT came for :data:`LINK_TIMEOUT` s (a vehicle that hangs with its socket open)."""
+        if self._closed_reason is not None:
+            raise VehicleLost(f"link to {self._master.address} closed: {self._closed_reason}")
         if not self._handler._alive:
             raise VehicleLost(f"link to {self._master.address} closed: {self._handler._death_error}")
         if self._last_heartbeat_wall is not None:
