@@ -13,9 +13,11 @@ import org.eclipse.emf.ecore.resource.ResourceSet;
 import org.eclipse.emf.ecore.resource.impl.ResourceSetImpl;
 import org.eclipse.emf.ecore.util.EcoreUtil;
 import org.eclipse.emf.ecore.xmi.XMIException;
+import org.eclipse.emf.ecore.xmi.XMLResource;
 import org.eclipse.uml2.uml.UMLPackage;
 import org.eclipse.uml2.uml.resource.UMLResource;
 import org.eclipse.uml2.uml.resources.util.UMLResourcesUtil;
+import org.jspecify.annotations.Nullable;
 
 /**
  * The one EMF set-up of the model handler: a ResourceSet with UML2's standalone registries (packages, factories,
@@ -37,6 +39,8 @@ final class ModelSet {
         resourceSet.getPackageRegistry().put(UML2_3_NS_URI, UMLPackage.eINSTANCE);
         resourceSet.getResourceFactoryRegistry().getExtensionToFactoryMap()
                 .put(UMLResource.FILE_EXTENSION, UMLResource.Factory.INSTANCE);
+        // Every file EMF reads, the model and the profiles it references, goes through the hardened parser.
+        resourceSet.getLoadOptions().put(XMLResource.OPTION_PARSER_FEATURES, SafeXml.PARSER_FEATURES);
     }
 
     ResourceSet resourceSet() {
@@ -50,6 +54,12 @@ final class ModelSet {
             throw new ModelException(Diagnostic.error(name, 0, 0, "file not found", name));
         }
         URI uri = URI.createFileURI(file.toAbsolutePath().normalize().toString());
+        // Our own pass first: a DOCTYPE is refused in our words before EMF sees the file.
+        Diagnostic refusal = index(uri).doctypeRefusal(name);
+        if (refusal != null) {
+            problems.add(refusal);
+            throw new ModelException(problems);
+        }
         Resource resource;
         try {
             resource = resourceSet.getResource(uri, true);
@@ -69,6 +79,12 @@ final class ModelSet {
     void resolveAll(String modelFile, List<Diagnostic> problems) {
         EcoreUtil.resolveAll(resourceSet);
         for (Resource r : List.copyOf(resourceSet.getResources())) {
+            Diagnostic refusal = r.getURI().isFile() ? index(r.getURI()).doctypeRefusal(r.getURI().toFileString()) : null;
+            if (refusal != null) {
+                // EMF's parser refused it too (its features forbid a DOCTYPE); this says so in our words.
+                problems.add(refusal);
+                continue;
+            }
             if (r.getContents().isEmpty()) {
                 // A file that could not be opened at all: reported through the references to it, below.
                 continue;
@@ -116,7 +132,7 @@ final class ModelSet {
         if (r == null) {
             return Location.UNKNOWN;
         }
-        XmiIndex index = indexes.computeIfAbsent(r.getURI(), XmiIndex::of);
+        XmiIndex index = index(r.getURI());
         String id = r instanceof org.eclipse.emf.ecore.xmi.XMLResource x ? x.getID(element) : null;
         int[] lc = index.position(id);
         return new Location(r.getURI().isFile() ? r.getURI().toFileString() : r.getURI().toString(), lc[0], lc[1]);
@@ -129,7 +145,11 @@ final class ModelSet {
             return null;
         }
         String id = r instanceof org.eclipse.emf.ecore.xmi.XMLResource x ? x.getID(element) : null;
-        return indexes.computeIfAbsent(r.getURI(), XmiIndex::of).tag(id);
+        return index(r.getURI()).tag(id);
+    }
+
+    private XmiIndex index(URI uri) {
+        return indexes.computeIfAbsent(uri, XmiIndex::of);
     }
 
     /** A position in a file. */
@@ -182,61 +202,85 @@ final class ModelSet {
         return message.replaceAll("\\s*\\([^()]*, \\d+, \\d+\\)$", "").trim();
     }
 
-    /** Line and column of each xmi:id's start tag, from one SAX pass over the file. */
+    /**
+     * Line and column of each xmi:id's start tag, from one SAX pass over the file with the hardened parser, and
+     * where the file declares a DOCTYPE (refused: the pass stops there).
+     */
     static final class XmiIndex {
         private static final int[] NOWHERE = {0, 0};
         private final Map<String, int[]> positions;
         private final Map<String, String[]> tags;
+        private final int @Nullable [] doctype;
 
-        private XmiIndex(Map<String, int[]> positions, Map<String, String[]> tags) {
+        private XmiIndex(Map<String, int[]> positions, Map<String, String[]> tags, int @Nullable [] doctype) {
             this.positions = positions;
             this.tags = tags;
+            this.doctype = doctype;
         }
 
         /** The element name and namespace URI of the start tag with this xmi:id, or null. */
-        String[] tag(String id) {
+        String @Nullable [] tag(@Nullable String id) {
             return id == null ? null : tags.get(id);
+        }
+
+        /** The refusal of the file's DOCTYPE declaration, or null when it has none. */
+        @Nullable Diagnostic doctypeRefusal(String file) {
+            return doctype == null ? null : Diagnostic.error(file, doctype[0], doctype[1], SafeXml.DOCTYPE_REFUSED, "DOCTYPE");
+        }
+
+        /** Thrown at a DOCTYPE declaration, before the parser reads any of it. */
+        private static final class DoctypeFound extends org.xml.sax.SAXException {
+            private static final long serialVersionUID = 1L;
         }
 
         static XmiIndex of(URI uri) {
             Map<String, int[]> positions = new java.util.HashMap<>();
             Map<String, String[]> tags = new java.util.HashMap<>();
             if (!uri.isFile()) {
-                return new XmiIndex(positions, tags);
+                return new XmiIndex(positions, tags, null);
             }
+            int[][] doctype = {null};
+            var handler = new org.xml.sax.ext.DefaultHandler2() {
+                private org.xml.sax.@Nullable Locator locator;
+
+                @Override
+                public void setDocumentLocator(org.xml.sax.Locator locator) {
+                    this.locator = locator;
+                }
+
+                @Override
+                public void startDTD(String name, String publicId, String systemId) throws org.xml.sax.SAXException {
+                    doctype[0] = locator == null ? new int[] {0, 0} : new int[] {locator.getLineNumber(), locator.getColumnNumber()};
+                    throw new DoctypeFound();
+                }
+
+                @Override
+                public void startElement(String ns, String local, String qName, org.xml.sax.Attributes atts) {
+                    String id = atts.getValue("http://schema.omg.org/spec/XMI/2.1", "id");
+                    if (id == null) {
+                        id = atts.getValue("http://www.omg.org/spec/XMI/20131001", "id");
+                    }
+                    if (id == null) {
+                        id = atts.getValue("http://www.omg.org/XMI", "id");
+                    }
+                    if (id != null && locator != null) {
+                        positions.put(id, new int[] {locator.getLineNumber(), locator.getColumnNumber()});
+                        tags.put(id, new String[] {qName, ns});
+                    }
+                }
+            };
             try {
-                javax.xml.parsers.SAXParserFactory f = javax.xml.parsers.SAXParserFactory.newInstance();
-                f.setNamespaceAware(true);
-                f.newSAXParser().parse(new java.io.File(uri.toFileString()), new org.xml.sax.helpers.DefaultHandler() {
-                    private org.xml.sax.Locator locator;
-
-                    @Override
-                    public void setDocumentLocator(org.xml.sax.Locator locator) {
-                        this.locator = locator;
-                    }
-
-                    @Override
-                    public void startElement(String ns, String local, String qName, org.xml.sax.Attributes atts) {
-                        String id = atts.getValue("http://schema.omg.org/spec/XMI/2.1", "id");
-                        if (id == null) {
-                            id = atts.getValue("http://www.omg.org/spec/XMI/20131001", "id");
-                        }
-                        if (id == null) {
-                            id = atts.getValue("http://www.omg.org/XMI", "id");
-                        }
-                        if (id != null && locator != null) {
-                            positions.put(id, new int[] {locator.getLineNumber(), locator.getColumnNumber()});
-                            tags.put(id, new String[] {qName, ns});
-                        }
-                    }
-                });
+                javax.xml.parsers.SAXParser parser = SafeXml.parserReportingDoctype();
+                parser.setProperty("http://xml.org/sax/properties/lexical-handler", handler);
+                parser.parse(new java.io.File(uri.toFileString()), handler);
             } catch (Exception e) {
-                // A file EMF could not parse is reported by the loader; positions are then simply unknown.
+                // A DOCTYPE is recorded above; a file EMF could not parse is reported by the loader, and its
+                // positions are then simply unknown.
             }
-            return new XmiIndex(positions, tags);
+            return new XmiIndex(positions, tags, doctype[0]);
         }
 
-        int[] position(String id) {
+        int[] position(@Nullable String id) {
             return id == null ? NOWHERE : positions.getOrDefault(id, NOWHERE);
         }
     }
