@@ -47,13 +47,19 @@ class ActionResult:
     message: str
     samples: list[dict[str, float]]
     sample_times: list[float]
-    """Vehicle seconds of each sample."""
+    """Vehicle seconds of each sample: ``t_accepted + k * period``, k = 1, 2, ..., strictly increasing."""
     t_start: float
+    """Vehicle seconds when the event was sent."""
+    t_accepted: float
+    """Vehicle seconds when the verb returned, its commands acknowledged (or refused): the event acts from
+    here, and the window and its samples start here."""
     t_end: float
     mode: str
     armed: bool
     crashed: bool
     failsafe: bool
+    statustexts: list[tuple[float, str, str]] = field(default_factory=list)
+    """(vehicle seconds, MAV_SEVERITY name, text) of every STATUSTEXT the autopilot sent during the event."""
 
 
 @dataclass
@@ -145,14 +151,17 @@ class CommandSet:
     # --- the generic entry ---------------------------------------------------------------------------------
 
     def execute(self, event: str, observer: StateObserver, window: float = 3.0) -> ActionResult:
-        """Fly ``event``: send its command, then advance vehicle time for at least ``window`` seconds and until
-        the verb completes or its own timeout passes, sampling every ``observer.period`` vehicle seconds."""
+        """Fly ``event``: send its command, then, from the moment the verb returns (its commands accepted or
+        refused: :attr:`ActionResult.t_accepted`), advance vehicle time for at least ``window`` seconds and
+        until the verb completes or its own timeout passes, sampling every ``observer.period`` vehicle seconds
+        from then on (docs/INTERFACES.md "Samples and windows")."""
         if event not in self._verbs:
             raise ValueError(f"{self.vehicle_kind} has no flight event {event!r}; it has {sorted(self._verbs)}")
         if window <= 0:
             raise ValueError(f"window must be > 0 vehicle seconds, got {window}")
         v = self.vehicle
         t_start = v.vehicle_time()
+        statustexts_seen = v.statustext_count
         samples: list[dict[str, float]] = []
         times: list[float] = []
         completion: Completion | None = None
@@ -162,22 +171,28 @@ class CommandSet:
         except ActionError as e:
             log.info("%s refused: %s", event, e)
             message = f"{e.result}: {e.statustext}" if e.statustext else e.result
-        deadline = t_start + (completion.timeout if completion else 0.0)
+        # A verb may block (Arm waits for the vehicle to become armable): the samples start once it returned,
+        # so that none shows the state before the event acted, and none repeats an instant it blocked through.
+        t_accepted = v.vehicle_time()
+        deadline = t_accepted + (completion.timeout if completion else 0.0)
         done = False
-        next_sample = t_start
+        taken = 0
         while True:
             now = v.vehicle_time()
             if completion is not None and not done and completion.done():
                 done = True
                 log.debug("%s done at %.2f s: %s", event, now, completion.description)
+            next_sample = t_accepted + (taken + 1) * observer.period
             if now >= next_sample - 1e-6:
                 # the window ends on a sample, so the last sample shows the state the verb ended in
                 samples.append(observer.sample())
                 times.append(now)
-                next_sample += observer.period
+                # instants a free-running vehicle's time jumped over are skipped, never sampled twice
+                taken = max(taken + 1, math.floor((now - t_accepted) / observer.period + 1e-6))
                 ended = done or completion is None or now >= deadline or observer.crashed
-                if now >= t_start + window - 1e-6 and ended:
+                if now >= t_accepted + window - 1e-6 and ended:
                     break
+                next_sample = t_accepted + (taken + 1) * observer.period
             if completion is not None and completion.refresh is not None:
                 completion.refresh()  # for the whole window: the setpoint must outlive the completion
             v.advance_to(min(now + WAIT_STEP, next_sample))
@@ -190,8 +205,9 @@ class CommandSet:
             message = (f"Failed to attain {completion.description} within {completion.timeout:.1f} s"
                        + (f" ({observer.reason})" if observer.crashed else ""))
         return ActionResult(event=event, outcome=outcome, message=message, samples=samples, sample_times=times,
-                            t_start=t_start, t_end=v.vehicle_time(), mode=str(v.mode.name if v.mode else ""),
-                            armed=bool(v.armed), crashed=observer.crashed, failsafe=observer.failsafe)
+                            t_start=t_start, t_accepted=t_accepted, t_end=v.vehicle_time(),
+                            mode=str(v.mode.name if v.mode else ""), armed=bool(v.armed), crashed=observer.crashed,
+                            failsafe=observer.failsafe, statustexts=v.statustext_records_since(statustexts_seen))
 
     # --- autotest-style waits ------------------------------------------------------------------------------
 

@@ -66,6 +66,12 @@ def result_name(result: int) -> str:
     return entry.name.removeprefix("MAV_RESULT_") if entry else f"RESULT_{result}"
 
 
+def severity_name(severity: int) -> str:
+    """``MAV_SEVERITY_CRITICAL`` -> ``"CRITICAL"``."""
+    entry = mavlink.enums["MAV_SEVERITY"].get(severity)
+    return entry.name.removeprefix("MAV_SEVERITY_") if entry else f"SEVERITY_{severity}"
+
+
 def _end_on_close(master: Any, closed: Callable[[str], None]) -> None:
     """Make a pymavlink TCP (or Unix-socket) link end the moment its peer closes it, instead of printing
     "EOF on TCP socket" and returning no data on every read for ever: without ``autoreconnect``, mavtcp calls
@@ -324,9 +330,15 @@ class UastVehicle(dronekit.Vehicle):
 
     def statustexts_since(self, count: int) -> list[str]:
         """Texts of the STATUSTEXTs that arrived after the ``count``-th one."""
+        return [text for _, _, text in self.statustext_records_since(count)]
+
+    def statustext_records_since(self, count: int) -> list[tuple[float, str, str]]:
+        """(vehicle seconds, MAV_SEVERITY name such as ``"CRITICAL"``, text) of the STATUSTEXTs that arrived
+        after the ``count``-th one (at most the newest 200)."""
         with self._cond:
             new = self._statustext_count - count
-            return [text for _, _, text in list(self.statustexts)[-new:]] if new > 0 else []
+            records = list(self.statustexts)[-new:] if new > 0 else []
+        return [(t, severity_name(severity), text) for t, severity, text in records]
 
     @property
     def statustext_count(self) -> int:
