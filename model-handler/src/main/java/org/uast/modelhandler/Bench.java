@@ -9,21 +9,22 @@ import java.util.Random;
 
 /**
  * In-JVM throughput for bench/ocl_eval.py: samples per second over every flattened state, either with the
- * evaluator built once (the model handler) or rebuilt, re-parsing the constraints, for every sample (what the
- * published toolset did). Prints one JSON line. Samples are drawn from a seeded RNG around the published bounds.
+ * evaluator built once (the model handler; verdicts only, or verdicts and margins) or rebuilt, re-parsing the
+ * constraints, for every sample (what the published toolset did). Prints one JSON line. Samples are drawn from a seeded RNG around the published bounds.
  */
 final class Bench {
     private Bench() {
     }
 
-    static int run(ModelHandler h, List<Path> constraints, int samples, boolean rebuild, long seed, PrintStream out) {
+    static int run(ModelHandler h, List<Path> constraints, int samples, boolean rebuild, boolean margins, long seed,
+            PrintStream out) {
         Random rng = new Random(seed);
         List<String> keys = List.copyOf(h.instances().keys());
         List<FlatMachine.FlatState> states = h.flat().states();
         int warmup = Math.min(2000, samples);
         ConstraintEvaluator evaluator = h.evaluator();
         for (int i = 0; i < warmup; i++) {
-            evaluator.evaluate(states.get(i % states.size()).name(), sample(keys, rng));
+            evaluate(evaluator, states.get(i % states.size()).name(), sample(keys, rng), margins);
         }
         List<OclDocument.Invariant> invariants = rebuild ? OclDocument.read(constraints) : List.of();
         List<Map<String, Double>> pool = new java.util.ArrayList<>();
@@ -40,7 +41,7 @@ final class Bench {
             ConstraintEvaluator e = rebuild
                     ? new ConstraintEvaluator(h.model(), h.flat(), h.instances(), constraints, invariants)
                     : evaluator;
-            ConstraintEvaluator.Result r = e.evaluate(state, s);
+            ConstraintEvaluator.Result r = evaluate(e, state, s, margins);
             evaluations += r.failed().size() + r.undefined().size() + applicable(e, state, r);
         }
         double seconds = (System.nanoTime() - t0) / 1e9;
@@ -48,10 +49,15 @@ final class Bench {
         out.println(String.format(java.util.Locale.ROOT,
                 "{\"mode\":\"%s\",\"samples\":%d,\"seconds\":%.3f,\"samples_per_s\":%.1f,\"us_per_constraint\":%.3f,"
                         + "\"constraints\":%d,\"evaluations\":%d,\"heap_before_mb\":%.1f,\"heap_after_mb\":%.1f}",
-                rebuild ? "rebuild" : "parsed-once", samples, seconds, samples / seconds,
+                rebuild ? "rebuild" : margins ? "parsed-once+margins" : "parsed-once", samples, seconds, samples / seconds,
                 seconds * 1e6 / Math.max(1, evaluations), evaluator.constraints().size(), evaluations,
                 heapBefore / 1048576.0, heapAfter / 1048576.0));
         return 0;
+    }
+
+    private static ConstraintEvaluator.Result evaluate(ConstraintEvaluator e, String state, Map<String, Double> sample,
+            boolean margins) {
+        return margins ? e.evaluateMargins(state, sample).verdicts() : e.evaluate(state, sample);
     }
 
     /** Constraints evaluated for a sample in {@code state}: those that passed are not in the result. */

@@ -13,6 +13,7 @@ import java.util.TreeMap;
 
 import com.fasterxml.jackson.databind.node.ArrayNode;
 import com.fasterxml.jackson.databind.node.ObjectNode;
+import org.jspecify.annotations.Nullable;
 
 /**
  * {@code java -jar model-handler.jar serve|check|eval-log --model M.uml --constraints C.ocl [--constraints D.ocl] [...]}.
@@ -20,10 +21,12 @@ import com.fasterxml.jackson.databind.node.ObjectNode;
  *
  * <ul>
  * <li>{@code check [--json]}: counts, the flattened machine and the lint findings; exit 1 on any error.</li>
- * <li>{@code eval-log --log F.csv [--json]}: evaluates a CSV of samples (column {@code state}, flight-data keys,
- *     optional {@code time}; an empty cell is a missing key) and prints violations per state.</li>
+ * <li>{@code eval-log --log F.csv [--json] [--margins]}: evaluates a CSV of samples (column {@code state},
+ *     flight-data keys, optional {@code time}; an empty cell is a missing key) and prints violations per state;
+ *     with {@code --margins}, also each constraint's smallest margin per state (see {@link MarginSummary}).</li>
  * <li>{@code serve}: the py4j gateway (see {@link Gateway#serve}).</li>
- * <li>{@code bench --samples N [--rebuild]}: (for bench/ocl_eval.py) evaluation throughput inside the JVM.</li>
+ * <li>{@code bench --samples N [--rebuild | --margins]}: (for bench/ocl_eval.py) evaluation throughput inside the
+ *     JVM, with margins computed beside the verdicts under {@code --margins}.</li>
  * </ul>
  */
 public final class Cli {
@@ -31,7 +34,7 @@ public final class Cli {
     }
 
     static final String USAGE = "usage: java -jar model-handler.jar serve|check|eval-log|bench --model M.uml"
-            + " --constraints C.ocl [--constraints D.ocl ...] [--log F.csv] [--json]";
+            + " --constraints C.ocl [--constraints D.ocl ...] [--log F.csv] [--json] [--margins]";
 
     public static void main(String[] args) {
         int code;
@@ -59,7 +62,7 @@ public final class Cli {
                 err.println("unexpected argument " + a + "\n" + USAGE);
                 return 2;
             }
-            boolean flag = a.equals("--json") || a.equals("--rebuild");
+            boolean flag = a.equals("--json") || a.equals("--rebuild") || a.equals("--margins");
             if (!flag && i + 1 >= args.length) {
                 err.println("option " + a + " needs a value\n" + USAGE);
                 return 2;
@@ -96,7 +99,7 @@ public final class Cli {
                     return 2;
                 }
                 try {
-                    return evalLog(handler, Path.of(opts.get("log")), json, out);
+                    return evalLog(handler, Path.of(opts.get("log")), json, opts.containsKey("margins") ? new MarginSummary() : null, out);
                 } catch (ModelException e) {
                     e.diagnostics().forEach(err::println);
                     return 1;
@@ -107,7 +110,7 @@ public final class Cli {
             }
             case "bench" -> {
                 return Bench.run(handler, constraints, Integer.parseInt(opts.getOrDefault("samples", "20000")),
-                        opts.containsKey("rebuild"), Long.parseLong(opts.getOrDefault("seed", "1")), out);
+                        opts.containsKey("rebuild"), opts.containsKey("margins"), Long.parseLong(opts.getOrDefault("seed", "1")), out);
             }
             default -> throw new IllegalStateException("unhandled command " + command);
         }
@@ -158,8 +161,12 @@ public final class Cli {
         }
     }
 
-    /** Per state: samples seen and, per constraint, how many failed and how many were undefined. */
-    static int evalLog(ModelHandler handler, Path log, boolean json, PrintStream out) throws IOException {
+    /**
+     * Per state: samples seen and, per constraint, how many failed and how many were undefined; with a
+     * {@code margins} summary, each constraint's smallest margin too.
+     */
+    static int evalLog(ModelHandler handler, Path log, boolean json, @Nullable MarginSummary margins, PrintStream out)
+            throws IOException {
         List<String> lines = Files.readAllLines(log);
         String file = log.toString();
         if (lines.isEmpty()) {
@@ -203,7 +210,13 @@ public final class Cli {
             String state = cells[stateCol].strip();
             ConstraintEvaluator.Result r;
             try {
-                r = handler.evaluator().evaluate(state, sample);
+                if (margins == null) {
+                    r = handler.evaluator().evaluate(state, sample);
+                } else {
+                    ConstraintEvaluator.MarginResult m = handler.evaluator().evaluateMargins(state, sample);
+                    r = m.verdicts();
+                    margins.add(state, n + 1, m.margins());
+                }
             } catch (ModelException e) {
                 Diagnostic d = e.diagnostics().get(0);
                 throw new ModelException(Diagnostic.error(file, n + 1, 1, d.message(), d.element()));
@@ -229,6 +242,9 @@ public final class Cli {
                         undefined.put(id, c[1]);
                     }
                 });
+                if (margins != null) {
+                    row.set("min_margins", margins.json(e.getKey()));
+                }
             }
             out.println(rows.toPrettyString());
             return 0;
@@ -247,6 +263,10 @@ public final class Cli {
             });
             out.println(String.format("%-30s %8d  %s%s", e.getKey(), e.getValue()[0], failed.isEmpty() ? "-" : String.join(" ", failed),
                     undefined.isEmpty() ? "" : " / undefined " + String.join(" ", undefined)));
+        }
+        if (margins != null) {
+            out.println();
+            margins.print(out);
         }
         return 0;
     }

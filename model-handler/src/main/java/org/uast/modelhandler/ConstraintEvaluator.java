@@ -35,6 +35,7 @@ public final class ConstraintEvaluator {
     private final List<Compiled> constraints;
     private final Map<String, Compiled> guards = new java.util.HashMap<>();
     private final List<String> constraintsFiles;
+    private final Margins margins;
 
     /**
      * A parsed constraint.
@@ -50,6 +51,13 @@ public final class ConstraintEvaluator {
 
     /** The outcome of one sample: failed and undefined constraint ids, and the evaluation time. */
     public record Result(List<String> failed, List<String> undefined, double micros) {
+    }
+
+    /**
+     * The outcome of one sample and the signed margin of each constraint that applies (see {@link Margins}): > 0
+     * satisfied, < 0 violated, null where undefined; in constraint order.
+     */
+    public record MarginResult(Result verdicts, Map<String, @Nullable Double> margins) {
     }
 
     /** Compiles the invariants of every file, in order; ids are unique across the files. */
@@ -77,6 +85,7 @@ public final class ConstraintEvaluator {
             throw new ModelException(problems);
         }
         this.constraints = List.copyOf(out);
+        this.margins = new Margins(ocl.getEnvironment(), constraints, this::keyOf);
     }
 
     public List<Compiled> constraints() {
@@ -117,7 +126,7 @@ public final class ConstraintEvaluator {
                 named, List.copyOf(keys), List.copyOf(properties), ocl.createQuery(constraint), instances.instanceOf(context));
     }
 
-    private Optional<String> keyOf(Classifier owner, Property p) {
+    Optional<String> keyOf(@Nullable Classifier owner, Property p) {
         return model.observations().stream()
                 .filter(o -> o.property() == p && (owner == null || o.owner().type() == owner))
                 .map(DomainModel.Observation::key).findFirst();
@@ -172,6 +181,22 @@ public final class ConstraintEvaluator {
 
     /** Evaluates the constraints that apply in {@code state} on one sample. */
     public Result evaluate(String state, Map<String, Double> sample) {
+        return evaluate(state, sample, null);
+    }
+
+    /** As {@link #evaluate}, in the same single Eclipse OCL pass per constraint, with each constraint's margin. */
+    public MarginResult evaluateMargins(String state, Map<String, Double> sample) {
+        Map<String, @Nullable Double> out = new java.util.LinkedHashMap<>();
+        Result verdicts = evaluate(state, sample, out);
+        return new MarginResult(verdicts, java.util.Collections.unmodifiableMap(out));
+    }
+
+    /** Each flight-data key's scale, by which its margins are divided (see {@link Margins}). */
+    public Map<String, Double> marginScales() {
+        return margins.scales();
+    }
+
+    private Result evaluate(String state, Map<String, Double> sample, @Nullable Map<String, @Nullable Double> marginsOut) {
         FlatMachine.FlatState s = state(state);
         InstanceModel.validate(sample, "sample");
         long t0 = System.nanoTime();
@@ -183,7 +208,14 @@ public final class ConstraintEvaluator {
             if (!c.states().isEmpty() && !c.states().contains(s.name())) {
                 continue;
             }
-            Object value = c.query().evaluate(c.self());
+            Object value;
+            if (marginsOut == null) {
+                value = c.query().evaluate(c.self());
+            } else {
+                Margins.Outcome outcome = margins.evaluate(c);
+                value = outcome.value();
+                marginsOut.put(c.id(), outcome.margin());
+            }
             if (Boolean.FALSE.equals(value)) {
                 failed.add(c.id());
             } else if (!Boolean.TRUE.equals(value)) {

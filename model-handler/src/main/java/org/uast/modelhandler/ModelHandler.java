@@ -19,7 +19,7 @@ import org.jspecify.annotations.Nullable;
  *
  * <pre>{@code
  * ModelHandler h = ModelHandler.open(Path.of("ArduCopter.uml"), List.of(Path.of("ArduCopter.ocl")));
- * String result = h.evaluate("TakeOff", "{\"UAV.thrust\": 0.5}");   // {"failed":[...],"undefined":[...],"micros":..}
+ * String result = h.evaluate("TakeOff", "{\"UAV.thrust\": 0.5}");   // {"failed":[...],"undefined":[...],"micros":..,"margins":{..}}
  * }</pre>
  *
  * Not thread-safe: the instance model is filled in place, so the gateway runs one call at a time.
@@ -145,7 +145,7 @@ public final class ModelHandler {
     }
 
     public String evaluate(String state, String sampleJson) {
-        return resultJson(evaluator.evaluate(state, sample(sampleJson, "sample")));
+        return resultNode(evaluator.evaluateMargins(state, sample(sampleJson, "sample"))).toString();
     }
 
     public String evaluateBatch(String state, String samplesJson) {
@@ -157,7 +157,7 @@ public final class ModelHandler {
         int i = 0;
         for (JsonNode node : array) {
             String where = "samples[" + i++ + "]";
-            out.add(resultNode(evaluator.evaluate(state, sample(node, where))));
+            out.add(resultNode(evaluator.evaluateMargins(state, sample(node, where))));
         }
         return out.toString();
     }
@@ -241,15 +241,19 @@ public final class ModelHandler {
         return out;
     }
 
-    static String resultJson(ConstraintEvaluator.Result r) {
-        return resultNode(r).toString();
-    }
-
     static ObjectNode resultNode(ConstraintEvaluator.Result r) {
         ObjectNode n = JSON.createObjectNode();
         r.failed().forEach(n.putArray("failed")::add);
         r.undefined().forEach(n.putArray("undefined")::add);
         n.put("micros", r.micros());
+        return n;
+    }
+
+    /** The verdicts, then {@code "margins"}: each applicable constraint's signed margin, null where undefined. */
+    static ObjectNode resultNode(ConstraintEvaluator.MarginResult r) {
+        ObjectNode n = resultNode(r.verdicts());
+        ObjectNode margins = n.putObject("margins");
+        r.margins().forEach(margins::put);
         return n;
     }
 
