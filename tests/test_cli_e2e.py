@@ -42,6 +42,11 @@ def test_train_then_eval_then_report(tmp_path):
     assert (run / "model.zip").exists() and (run / "checkpoints" / "resume.zip").exists()
     assert (run / "paths.txt").read_text().count("\n") == 2
     assert any((run / "tensorboard").iterdir())
+    assert r.samples, "samples.csv has the evaluated samples"
+    for s in r.samples:  # every sample's margins, signed by its verdicts, none where undefined
+        assert s.margins, (s.episode, s.step)
+        assert {c for c, m in s.margins.items() if m is not None and m < 0} == set(s.failed), s
+        assert {c for c, m in s.margins.items() if m is None} == set(s.undefined), s
     evaluation = tmp_path / "eval"
     aitester("eval", "--load", run / "model.zip", "--episodes", 1, "--run-dir", evaluation, *TINY)
     assert len(read_run(evaluation).episodes) == 1

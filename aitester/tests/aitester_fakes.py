@@ -53,6 +53,7 @@ class Result:
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
     micros: float = 1.0
+    margins: dict = field(default_factory=dict)
 
 
 class FakeGateway:

@@ -76,6 +76,20 @@ def test_evaluate_batch_equals_evaluate_one_by_one(gateway):
     assert [r.failed for r in batch] == [("C8", "C31"), (), (), ("C31",), ("C31",), ("C8", "C31")]
 
 
+def test_margins_are_signed_by_the_verdicts_and_none_where_undefined(gateway):
+    applicable = [c["id"] for c in gateway.describe()["constraints"] if not c["states"] or "TakeOff" in c["states"]]
+    samples = [NOMINAL, dict(NOMINAL, **{"UAV.groundspeed": 12.0, "UAV.airspeed": 0.0}),
+               {k: v for k, v in NOMINAL.items() if k != "UAV.airspeed"}]
+    for r in gateway.evaluate_batch("TakeOff", samples):
+        assert list(r.margins) == applicable
+        for cid, margin in r.margins.items():
+            assert (margin is None) == (cid in r.undefined), cid
+            assert margin is None or (margin < 0) == (cid in r.failed), (cid, margin)
+    violated = gateway.evaluate("TakeOff", samples[1]).margins
+    assert violated["C17"] == pytest.approx(-0.02)  # min(12 - 0, 10 - 12) / 100, groundspeed's bounds span 100
+    assert violated["C1"] < 0 and abs(violated["C1"]) < 1e-6  # airspeed > 0 at 0: on the bound, excluded
+
+
 def test_resolve_and_check(gateway):
     assert gateway.resolve("TakeOff", "increaseAlt", NOMINAL) == "Climb_FlyingStraight"
     assert gateway.resolve("Climb_FlyingStraight", "turnLeft", NOMINAL) == "Climb_TurningLeft"

@@ -82,8 +82,8 @@ def test_files_have_the_agreed_columns_and_separators(tmp_path):
     assert episodes[1] == "0,4.5,2,goal,Idle > Armed > Takeoff,C1;C2,2,1.5,100"
     assert (run_dir / "paths.txt").read_text() == "0\tIdle > Armed > Takeoff\n"
     samples = (run_dir / "samples.csv").read_text().splitlines()
-    assert samples[0] == "episode,step,state,t_vehicle,failed,undefined,sample"
-    assert samples[1] == '0,0,Takeoff,1.0,C1,,"{""UAV.thrust"": 0.5}"'
+    assert samples[0] == "episode,step,state,t_vehicle,failed,undefined,sample,margins"
+    assert samples[1] == '0,0,Takeoff,1.0,C1,,"{""UAV.thrust"": 0.5}",{}'
     meta = json.loads((run_dir / "run.json").read_text())
     digests = meta["sha256"]["constraints"]
     assert list(digests) == [meta["config"]["constraints"]] and len(next(iter(digests.values()))) == 64
@@ -183,3 +183,33 @@ def test_mismatched_samples_and_results_are_rejected(tmp_path):
     with RunWriter(tmp_path / "run", _config(tmp_path)) as w:
         with pytest.raises(ValueError, match=r"write_samples\(episode=0, step=3\): 2 samples but 1 results"):
             w.write_samples(0, 3, "Takeoff", [{}, {}], [_Evaluation((), ())])
+
+
+def test_margins_round_trip_in_constraint_order_with_undefined_as_null(tmp_path):
+    from aitester.gateway import EvaluationResult
+    run_dir = tmp_path / "run"
+    margins = {"C2": -0.25, "C1": 1e-9, "C9": None}
+    with RunWriter(run_dir, _config(tmp_path)) as w:
+        w.write_samples(0, 0, "Takeoff", [{"UAV.thrust": 0.5}],
+                        [EvaluationResult(("C2",), ("C9",), 12.0, margins)], t_vehicle=[1.0])
+    line = (run_dir / "samples.csv").read_text().splitlines()[1]
+    assert line.endswith(',"{""C2"": -0.25, ""C1"": 1e-09, ""C9"": null}"')
+    (sample,) = read_run(run_dir).samples
+    assert sample.margins == margins and list(sample.margins) == ["C2", "C1", "C9"]
+
+
+def test_samples_written_before_margins_are_read_and_resumed(tmp_path):
+    run_dir = tmp_path / "run"
+    config = _config(tmp_path)
+    with RunWriter(run_dir, config) as w:
+        _fly(w, 0)
+    path = run_dir / "samples.csv"
+    old = [line.rsplit(",", 1)[0] for line in path.read_text().splitlines()]  # drop the margins cell
+    path.write_text("".join(line + "\n" for line in old))
+    assert old[0] == ",".join(results.SAMPLES_COLUMNS_WITHOUT_MARGINS)
+    assert [(s.sample, s.margins) for s in read_run(run_dir).samples][:1] == [({"UAV.thrust": 0.5}, {})]
+    with RunWriter(run_dir, config, resume=True) as w:
+        w.write_samples(1, 0, "Takeoff", [{"UAV.thrust": 0.5}], [{"failed": (), "undefined": (), "margins": {"C1": 0.5}}])
+    run = read_run(run_dir)
+    assert len(run.samples) == 5
+    assert [s.margins for s in run.samples] == [{}] * 4 + [{"C1": 0.5}]

@@ -9,7 +9,7 @@ handler (Eclipse OCL, through :mod:`aitester.gateway`).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -28,10 +28,12 @@ EPISODE_OUTCOMES = ("goal", "crash", "truncated", "link_lost", "aborted")
 @dataclass(frozen=True)
 class SampleVerdict:
     """What the constraints said about one sample: an ``EvaluationResult`` without its evaluation time, so that
-    the same seed and actions give equal ``info`` dicts (Gymnasium's determinism check compares them)."""
+    the same seed and actions give equal ``info`` dicts (Gymnasium's determinism check compares them). ``margins``
+    are the signed margins by constraint id (docs/INTERFACES.md, "Margins"); samples.csv records them."""
 
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
+    margins: Mapping[str, float | None] = field(default_factory=dict)
 
 
 class UASTestEnv(gym.Env):
@@ -364,7 +366,7 @@ class UASTestEnv(gym.Env):
             sample_times = [float(t) for t in times] if times is not None and len(times) == len(samples) else None
             last = samples[-1] if samples else {}
             next_state = self._next_state(state, event, last)
-            results = [SampleVerdict(tuple(r.failed), tuple(r.undefined))
+            results = [SampleVerdict(tuple(r.failed), tuple(r.undefined), dict(r.margins))
                        for r in (self.gateway.evaluate_batch(next_state, samples) if samples else [])]
             failed = sorted({c for r in results for c in r.failed})
             undefined = sorted({c for r in results for c in r.undefined} - set(failed))

@@ -10,7 +10,7 @@ one model, and exits when its stdin closes (that is, when this process goes away
 ...                   constraints=["shared-models/ArduCopter/ArduCopter.ocl",
 ...                                "shared-models/ArduCopter/ArduCopter-faults.ocl"]) as gw:    # doctest: +SKIP
 ...     gw.evaluate("TakeOff", {"UAV.thrust": 0.5})
-EvaluationResult(failed=(...), undefined=(...), micros=...)
+EvaluationResult(failed=(...), undefined=(...), micros=..., margins={...})
 
 Every call sends JSON strings (py4j would convert collections element by element). Bad input raises
 :class:`GatewayError` carrying the Java message (file, line and element); the gateway stays up. A gateway that
@@ -28,7 +28,7 @@ import subprocess
 import threading
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -69,15 +69,20 @@ class EvaluationResult:
     :param failed: ids of the constraints that evaluated to ``false`` (violated).
     :param undefined: ids of the constraints that evaluated to ``invalid``/``null`` (e.g. a missing key).
     :param micros: evaluation time inside the JVM, microseconds.
+    :param margins: the signed margin of every constraint evaluated, by id, in constraint order: ``> 0`` satisfied,
+        ``< 0`` violated, the magnitude the distance to the bound in units of the key's scale; None where
+        undefined (docs/INTERFACES.md, "Margins").
     """
 
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
     micros: float
+    margins: Mapping[str, float | None] = field(default_factory=dict)
 
     @classmethod
     def from_json(cls, obj: Mapping[str, Any]) -> EvaluationResult:
-        return cls(tuple(obj.get("failed", ())), tuple(obj.get("undefined", ())), float(obj.get("micros", 0.0)))
+        return cls(tuple(obj.get("failed", ())), tuple(obj.get("undefined", ())), float(obj.get("micros", 0.0)),
+                   dict(obj.get("margins", {})))
 
 
 class ModelGateway:

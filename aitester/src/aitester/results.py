@@ -5,7 +5,9 @@ Layout of one run directory::
     run.json      configuration, seed, agent, library versions, sha256 of the model and constraints files,
                   start time (and one entry per resume)
     steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall
-    samples.csv   episode,step,state,t_vehicle,failed,undefined,sample      (sample = one JSON object)
+    samples.csv   episode,step,state,t_vehicle,failed,undefined,sample,margins
+                  (sample = one JSON object of flight data; margins = one JSON object, constraint id -> signed
+                  margin or null, docs/INTERFACES.md "Margins"; files written before margins lack the column)
     episodes.csv  episode,return,length,outcome,path,unique_violations,n_unique,t_wall,seed
     paths.txt     <episode>\\t<state> > <state> > ...
 
@@ -26,7 +28,7 @@ import io
 import json
 import os
 import platform
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
@@ -50,7 +52,9 @@ EPISODE_OUTCOMES = ("goal", "crash", "truncated", "link_lost", "aborted")
 
 STEPS_COLUMNS = ("episode", "step", "state", "action", "event", "correct", "next_state", "reward", "failed",
                  "undefined", "outcome", "t_vehicle", "t_wall")
-SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample")
+SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample", "margins")
+#: samples.csv as written before margins: read as it is (no margins); a resumed run gains the column.
+SAMPLES_COLUMNS_WITHOUT_MARGINS = SAMPLES_COLUMNS[:-1]
 EPISODES_COLUMNS = ("episode", "return", "length", "outcome", "path", "unique_violations", "n_unique", "t_wall",
                     "seed")
 
@@ -119,6 +123,7 @@ class SampleRecord:
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
     sample: dict[str, float]
+    margins: dict[str, float | None] = field(default_factory=dict)
 
 
 def _join_ids(ids: Iterable[str]) -> str:
@@ -192,12 +197,15 @@ def _complete_lines(path: Path) -> list[str]:
     return lines[:-1]  # after the last "\n" is either "" or a torn line
 
 
-def _rows(path: Path, columns: Sequence[str]) -> Iterator[tuple[int, dict[str, str]]]:
-    """(line number, row) of each complete data row; the header must match ``columns``."""
+def _rows(path: Path, columns: Sequence[str],
+          older: Sequence[str] | None = None) -> Iterator[tuple[int, dict[str, str]]]:
+    """(line number, row) of each complete data row; the header must match ``columns`` (or ``older``)."""
     lines = _complete_lines(path)
     if not lines:
         return
     header = next(csv.reader([lines[0]]))
+    if older is not None and tuple(header) == tuple(older):
+        columns = older
     if tuple(header) != tuple(columns):
         raise RunFormatError(f"{path}:1:1: header {','.join(header)!r} != expected {','.join(columns)!r}")
     # csv handles quoted newlines; feed it the complete part and track physical line numbers.
@@ -248,15 +256,18 @@ def _episode_from_row(path: Path, line: int, row: Mapping[str, str]) -> EpisodeR
 
 def _sample_from_row(path: Path, line: int, row: Mapping[str, str]) -> SampleRecord:
     p = lambda column, kind: _parse(path, line, SAMPLES_COLUMNS, row, column, kind)  # noqa: E731
-    try:
-        sample = json.loads(row["sample"])
-    except json.JSONDecodeError as e:
-        col = SAMPLES_COLUMNS.index("sample") + 1
-        raise RunFormatError(f"{path}:{line}:{col}: sample is not JSON: {e.msg}") from None
+    objects = {}
+    for column in ("sample", "margins"):
+        try:
+            objects[column] = json.loads(row.get(column) or "{}")
+        except json.JSONDecodeError as e:
+            col = SAMPLES_COLUMNS.index(column) + 1
+            raise RunFormatError(f"{path}:{line}:{col}: {column} is not JSON: {e.msg}") from None
     return SampleRecord(
         episode=p("episode", int), step=p("step", int), state=row["state"],
         t_vehicle=p("t_vehicle", float) if row["t_vehicle"] else None,
-        failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), sample=sample)
+        failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), sample=objects["sample"],
+        margins=objects["margins"])
 
 
 class _AppendFile:
@@ -340,6 +351,9 @@ class RunWriter:
             path = self.run_dir / name
             lines = _complete_lines(path)
             keep = lines[:1] + [line for line in lines[1:] if self._episode_of(line, path) in completed]
+            if name == SAMPLES_CSV and keep and tuple(next(csv.reader(keep[:1]))) == SAMPLES_COLUMNS_WITHOUT_MARGINS:
+                # A run from before margins: its rows gain an empty margins cell, so that new rows fit the header.
+                keep = [",".join(SAMPLES_COLUMNS)] + [line + "," for line in keep[1:]]
             self._rewrite(path, keep)
         self._rewrite(self.run_dir / PATHS_TXT,
                       [self._path_line(r) for r in self._read_episodes()])
@@ -401,8 +415,8 @@ class RunWriter:
                       results: Sequence[Any], *, t_vehicle: Sequence[float] | None = None) -> None:
         """Append one samples.csv row per evaluated sample of a step's window.
 
-        :param results: one EvaluationResult (or any object or mapping with ``failed`` and ``undefined``) per
-            sample.
+        :param results: one EvaluationResult (or any object or mapping with ``failed`` and ``undefined``, and
+            optionally ``margins``) per sample.
         :param t_vehicle: vehicle time of each sample; without it, a sample's own ``t_vehicle`` key is used.
         """
         if len(samples) != len(results):
@@ -415,9 +429,11 @@ class RunWriter:
         for i, (sample, result) in enumerate(zip(samples, results)):
             failed = result["failed"] if isinstance(result, Mapping) else result.failed
             undefined = result["undefined"] if isinstance(result, Mapping) else result.undefined
+            margins = result.get("margins", {}) if isinstance(result, Mapping) else getattr(result, "margins", {})
             t = t_vehicle[i] if t_vehicle is not None else sample.get("t_vehicle")
             rows.append((episode, step, state, "" if t is None else _number(t), _join_ids(failed),
-                         _join_ids(undefined), json.dumps(dict(sample), sort_keys=True, allow_nan=True)))
+                         _join_ids(undefined), json.dumps(dict(sample), sort_keys=True, allow_nan=True),
+                         json.dumps(dict(margins), allow_nan=True)))
         self._samples.write_rows(rows)
 
     def write_episode(self, record: EpisodeRecord) -> None:
@@ -462,7 +478,7 @@ class Run:
 
     def iter_samples(self) -> Iterator[SampleRecord]:
         path = self.run_dir / SAMPLES_CSV
-        for line, row in _rows(path, SAMPLES_COLUMNS):
+        for line, row in _rows(path, SAMPLES_COLUMNS, SAMPLES_COLUMNS_WITHOUT_MARGINS):
             yield _sample_from_row(path, line, row)
 
     @property
