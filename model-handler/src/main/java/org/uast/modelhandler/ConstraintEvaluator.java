@@ -54,8 +54,8 @@ public final class ConstraintEvaluator {
     }
 
     /**
-     * The outcome of one sample and the signed margin of each constraint that applies (see {@link Margins}): > 0
-     * satisfied, < 0 violated, null where undefined; in constraint order.
+     * The outcome of one sample and the signed margin of each constraint that applies (see {@link Margins}):
+     * {@code > 0} satisfied, {@code < 0} violated, null where undefined; in constraint order.
      */
     public record MarginResult(Result verdicts, Map<String, @Nullable Double> margins) {
     }

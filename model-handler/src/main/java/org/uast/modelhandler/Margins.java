@@ -14,11 +14,8 @@ import org.eclipse.ocl.EvaluationEnvironment;
 import org.eclipse.ocl.EvaluationHaltedException;
 import org.eclipse.ocl.EvaluationVisitor;
 import org.eclipse.ocl.EvaluationVisitorDecorator;
-import org.eclipse.ocl.expressions.BooleanLiteralExp;
 import org.eclipse.ocl.expressions.IfExp;
 import org.eclipse.ocl.expressions.IntegerLiteralExp;
-import org.eclipse.ocl.expressions.IterateExp;
-import org.eclipse.ocl.expressions.IteratorExp;
 import org.eclipse.ocl.expressions.LetExp;
 import org.eclipse.ocl.expressions.OCLExpression;
 import org.eclipse.ocl.expressions.OperationCallExp;
@@ -98,7 +95,7 @@ final class Margins {
             Node root = planner.node(c.query().getExpression());
             plans.put(c, new Plan(root, planner.slots));
             comparisons.addAll(planner.comparisons);
-            planner.bounds.forEach((k, b) -> bounds.merge(k, b, (x, y) -> new double[] {Math.min(x[0], y[0]), Math.max(x[1], y[1])}));
+            planner.bounds.forEach((k, b) -> bounds.merge(k, b, Margins::union));
         }
         Map<String, Double> out = new LinkedHashMap<>();
         bounds.forEach((k, b) -> out.put(k, scaleOf(b[0], b[1])));
@@ -106,6 +103,11 @@ final class Margins {
         for (Compare cmp : comparisons) {
             cmp.scale = cmp.keys.stream().mapToDouble(k -> scales.getOrDefault(k, 1.0)).max().orElse(1.0);
         }
+    }
+
+    /** The smallest interval holding both {@code [lo, hi]} intervals. */
+    private static double[] union(double[] x, double[] y) {
+        return new double[] {Math.min(x[0], y[0]), Math.max(x[1], y[1])};
     }
 
     /**
@@ -153,7 +155,12 @@ final class Margins {
     private record Plan(Node root, Map<OCLExpression<Classifier>, Integer> slots) {
     }
 
-    /** The values of one evaluation, by slot; {@link #UNSEEN} where Eclipse OCL did not visit the node. */
+    /**
+     * The values of one evaluation, by slot; {@link #UNSEEN} where Eclipse OCL did not visit the node. The nodes a
+     * margin reads are recorded as Eclipse OCL visits them: operation and property calls, variables (a let
+     * variable is unbound once its let is left), if and let. A literal operand, or a Boolean of another kind
+     * (an iterator, ...), is evaluated on demand instead, which costs as little as recording it, or is as rare.
+     */
     private static final class Recorder extends EvaluationVisitorDecorator<Package, Classifier, Operation, Property,
             EnumerationLiteral, Parameter, State, CallOperationAction, SendSignalAction, Constraint, Class, EObject> {
         private static final Object UNSEEN = new Object();
@@ -204,21 +211,6 @@ final class Margins {
         }
 
         @Override
-        public Object visitIntegerLiteralExp(IntegerLiteralExp<Classifier> e) {
-            return record(e, super.visitIntegerLiteralExp(e));
-        }
-
-        @Override
-        public Object visitRealLiteralExp(RealLiteralExp<Classifier> e) {
-            return record(e, super.visitRealLiteralExp(e));
-        }
-
-        @Override
-        public Object visitBooleanLiteralExp(BooleanLiteralExp<Classifier> e) {
-            return record(e, super.visitBooleanLiteralExp(e));
-        }
-
-        @Override
         public Object visitIfExp(IfExp<Classifier> e) {
             return record(e, super.visitIfExp(e));
         }
@@ -226,16 +218,6 @@ final class Margins {
         @Override
         public Object visitLetExp(LetExp<Classifier, Parameter> e) {
             return record(e, super.visitLetExp(e));
-        }
-
-        @Override
-        public Object visitIteratorExp(IteratorExp<Classifier, Parameter> e) {
-            return record(e, super.visitIteratorExp(e));
-        }
-
-        @Override
-        public Object visitIterateExp(IterateExp<Classifier, Parameter> e) {
-            return record(e, super.visitIterateExp(e));
         }
     }
 
@@ -417,7 +399,7 @@ final class Margins {
         }
 
         private void addBound(String key, double bound) {
-            bounds.merge(key, new double[] {bound, bound}, (x, y) -> new double[] {Math.min(x[0], y[0]), Math.max(x[1], y[1])});
+            bounds.merge(key, new double[] {bound, bound}, Margins::union);
         }
 
         private List<String> keys(OCLExpression<Classifier> e) {

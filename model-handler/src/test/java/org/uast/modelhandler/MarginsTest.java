@@ -151,7 +151,8 @@ class MarginsTest {
                 "self.airspeed <> 10",
                 "if self.airspeed > 10 then self.groundspeed < 10 else self.groundspeed > 20 endif",
                 "let v : Real = self.airspeed * 2 in v <= 10",
-                "self.airspeed > self.groundspeed");
+                "self.airspeed > self.groundspeed",
+                "let v : Real = self.airspeed in v > 10 or self.thrust >= 0");
         assertEquals(10.0, e.marginScales().get("UAV.airspeed"));
         Map<String, Double> s = Published.nominal();
         s.put("UAV.airspeed", 5.0);
@@ -168,6 +169,7 @@ class MarginsTest {
         assertEquals(0.0, m.get("T9"), 1e-8, "the let variable 2 * 5 = 10 <= 10, on the bound");
         assertEquals(Margins.ON_BOUND, m.get("T9"));
         assertEquals(0.5, m.get("T10"), TOL, "(5 - 0) / max(scale airspeed, scale groundspeed) = 5 / 10");
+        assertEquals(0.5, m.get("T11"), TOL, "max(5 - 10, 0.5 - 0): a let variable is no key (scale 1), thrust's is 1");
         s.put("UAV.airspeed", 15.0);
         m = assertAgrees(e, "Armed", s).margins();
         assertEquals(1.0, m.get("T8"), TOL, "then branch: (10 - 0) / 10");
