@@ -4,10 +4,13 @@ Runs on the published ArduCopter model and its 48 constraints (``<repo>/../share
 ``--model`` and ``--constraints`` given (repeat ``--constraints`` for several files), with the jar Maven built
 (it builds nothing). Side by side, in one run:
 
-* ``jvm parsed-once``   — inside the JVM, constraints parsed once and evaluated per sample (the model handler);
+* ``jvm parsed-once``   — inside the JVM, constraints parsed once and evaluated per sample (verdicts only);
+* ``jvm parsed-once+margins`` — the same with each constraint's signed margin computed beside its verdict (what
+  the gateway answers); each sample is also evaluated for its verdicts alone, timed apart, and the margin cost is
+  the ratio of the two times in that one run (interleaved, so under the same load; target <= 1.5x);
 * ``jvm rebuild``       — inside the JVM, evaluator rebuilt and constraints re-parsed for every sample (what the
   published toolset did);
-* ``py4j evaluate``     — one gateway call per sample, from Python;
+* ``py4j evaluate``     — one gateway call per sample, from Python (verdicts and margins);
 * ``py4j evaluateBatch``— one gateway call per window of 6 samples (a 3 s action window sampled at 2 Hz).
 
 It also reports the gateway's start-up time (process start to the first answer) and the JVM heap before and
@@ -33,11 +36,11 @@ CONSTRAINTS = PUBLISHED / "constraints" / "copter-constraints.ocl"
 WINDOW = 6
 
 
-def jvm_bench(model: Path, constraints: list[Path], samples: int, rebuild: bool, seed: int) -> dict:
+def jvm_bench(model: Path, constraints: list[Path], samples: int, flag: str | None, seed: int) -> dict:
     cmd = ["java", "-jar", str(JAR), "bench", "--model", str(model)]
     for c in constraints:
         cmd += ["--constraints", str(c)]
-    cmd += ["--samples", str(samples), "--seed", str(seed)] + (["--rebuild"] if rebuild else [])
+    cmd += ["--samples", str(samples), "--seed", str(seed)] + ([flag] if flag else [])
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
     if proc.returncode != 0:
         raise SystemExit(f"bench failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr[-2000:]}")
@@ -107,9 +110,10 @@ def main() -> None:
     files = " + ".join(f"{f.name} ({f.stat().st_size} B)" for f in (args.model, *constraints))
     print(f"fixture: {files}, seed {args.seed}", flush=True)
     rows = []
-    for label, samples, rebuild in (("jvm parsed-once", args.samples, False), ("jvm rebuild", args.rebuild_samples, True)):
+    for label, samples, flag in (("jvm parsed-once", args.samples, None), ("jvm rebuild", args.rebuild_samples, "--rebuild"),
+                                 ("jvm parsed-once+margins", args.samples, "--margins")):
         print(f"running {label}: {samples} samples over every flattened state", flush=True)
-        row = jvm_bench(args.model, constraints, samples, rebuild, args.seed)
+        row = jvm_bench(args.model, constraints, samples, flag, args.seed)
         row["mode"] = label
         rows.append(row)
     print(f"running py4j: {args.py4j_samples} samples, one call each, then in windows of {WINDOW}", flush=True)
@@ -119,9 +123,11 @@ def main() -> None:
     for r in rows:
         print(f"{r['mode']:28} {r['samples']:>8} {r['seconds']:>8.2f} {r['samples_per_s']:>10.1f} "
               f"{r['us_per_constraint']:>14.2f}")
-    parsed, rebuilt = rows[0], rows[1]
+    parsed, rebuilt, margins = rows[0], rows[1], rows[2]
     print(f"\ngateway start-up (JVM start to the first describe answer): {startup_s:.2f} s")
     print(f"constraints: {n_constraints}; parsed-once vs rebuild: {parsed['samples_per_s'] / rebuilt['samples_per_s']:.0f}x")
+    print(f"margin cost: verdicts + margins take {margins['seconds'] / margins['verdicts_alone_seconds']:.2f}x the "
+          "time of verdicts alone, sample by sample in the same run (target <= 1.5x)")
     print(f"heap over {parsed['evaluations']} constraint evaluations (after GC): "
           f"before {parsed['heap_before_mb']:.1f} MB, after {parsed['heap_after_mb']:.1f} MB")
     if parsed["evaluations"] < 1_000_000:
