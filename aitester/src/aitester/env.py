@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from aitester.config import KEY_RANGES, PAPER_OBSERVATION, constraint_files, gateway_constraints
+from aitester.settle import load_settle_times
 from aitester.vehicle_link import DroneKitLink, VehicleLink, link_lost_errors
 
 log = logging.getLogger(__name__)
@@ -111,17 +112,23 @@ class UASTestEnv(gym.Env):
     event, e.g. ``IncreaseAltitude``) through ``uav_commands`` for one action window of ``window`` vehicle
     seconds, sampled every ``sample_period`` vehicle seconds. The next abstract state is the transition's
     target; where the machine offers several targets or guards, the model handler resolves the target from the
-    last sample (``gateway.resolve``), never at random; with no guard true the state stays. The samples are
-    evaluated against the constraints of the next state in one gateway call.
+    last sample (``gateway.resolve``), never at random; with no guard true the state stays. The window's
+    samples start once the event's command was accepted (``uav_commands``: one every ``sample_period`` from
+    then on) and are evaluated against the constraints of the next state in one gateway call. A state the step
+    enters may need time to settle: the model's settle file (``<model>.settle.json``, :mod:`aitester.settle`)
+    says how long; a sample taken within that many vehicle seconds of the acceptance counts only the failures
+    of constraints that name no state (docs/INTERFACES.md "Samples and windows").
 
     ## Info
 
     ``state``, ``next_state``, ``event``, ``correct``, ``failed`` and ``undefined`` (sorted constraint ids),
     ``outcome`` (the action's outcome name: ``DONE``, ``TIMED_OUT``, ``REFUSED``, or ``incorrect``),
     ``message``, ``t_vehicle`` (vehicle seconds at the end of the step), ``samples``, ``sample_times`` (the
-    vehicle seconds of each sample, or None when the vehicle link does not stamp them), ``results`` (one
-    :class:`SampleVerdict` per sample: its failed and undefined ids), ``action_mask`` and, at the end of an
-    episode, ``episode_outcome``.
+    vehicle seconds of each sample, or None when the vehicle link does not stamp them), ``t_accepted`` (vehicle
+    seconds when the command was accepted or refused), ``settle`` (vehicle seconds the entered state settled
+    for), ``results`` (one :class:`SampleVerdict` per sample: its failed and undefined ids, after settling),
+    ``statustexts`` (``(vehicle s, severity, text)`` of each STATUSTEXT the autopilot sent during the step),
+    ``action_mask`` and, at the end of an episode, ``episode_outcome``.
 
     ## Arguments
 
@@ -230,6 +237,10 @@ class UASTestEnv(gym.Env):
             state: np.array([(state, e) in self._transitions for e in self.event_names], dtype=np.int8)
             for state in self.state_names
         }
+        self._state_info = {s["name"]: s for s in states}
+        self._settle = load_settle_times(info.get("model_file") or model, states)
+        self._state_invariants = frozenset(c["id"] for c in info.get("constraints") or [] if c.get("states"))
+        """Constraints that name a state: they wait while the state a step entered settles."""
 
     def _build_observation(self, keys: Any, key_ranges: Mapping[str, tuple[float, float]] | None) -> None:
         if keys is None:
@@ -339,7 +350,7 @@ class UASTestEnv(gym.Env):
         state = self._state
         self._steps += 1
         info: dict[str, Any] = {"state": state, "event": event, "samples": [], "sample_times": [], "results": [],
-                                "failed": (), "undefined": (), "message": ""}
+                                "failed": (), "undefined": (), "message": "", "statustexts": []}
         terminated = False
         truncated = False
         episode_outcome = None
@@ -364,8 +375,11 @@ class UASTestEnv(gym.Env):
             sample_times = [float(t) for t in times] if times is not None and len(times) == len(samples) else None
             last = samples[-1] if samples else {}
             next_state = self._next_state(state, event, last)
-            results = [SampleVerdict(tuple(r.failed), tuple(r.undefined))
-                       for r in (self.gateway.evaluate_batch(next_state, samples) if samples else [])]
+            t_accepted = float(getattr(result, "t_accepted", result.t_start))
+            settle = self._settle.entering(self._state_info[state], self._state_info[next_state])
+            taken = sample_times or [t_accepted + (i + 1) * self.sample_period for i in range(len(samples))]
+            results = [self._verdict(r, settling=t - t_accepted < settle - 1e-9)
+                       for r, t in zip(self.gateway.evaluate_batch(next_state, samples) if samples else [], taken)]
             failed = sorted({c for r in results for c in r.failed})
             undefined = sorted({c for r in results for c in r.undefined} - set(failed))
             reward = 1.0 + len(failed)
@@ -377,7 +391,8 @@ class UASTestEnv(gym.Env):
                 self._frames = self._frames[1:] + [self._frame(next_state, {})]
             info.update(correct=True, next_state=next_state, outcome=_outcome_name(result.outcome),
                         message=str(getattr(result, "message", "")), samples=samples,
-                        sample_times=sample_times, results=results,
+                        sample_times=sample_times, t_accepted=t_accepted, settle=settle, results=results,
+                        statustexts=list(getattr(result, "statustexts", [])),
                         failed=tuple(failed), undefined=tuple(undefined))
             if next_state in self.final_states:
                 terminated, episode_outcome = True, "goal"
@@ -393,12 +408,21 @@ class UASTestEnv(gym.Env):
             self._needs_reset = True
         return self._observation(), reward, terminated, truncated, info
 
+    def _verdict(self, result: Any, settling: bool) -> SampleVerdict:
+        """A sample's verdict; while the entered state settles, without the constraints that name a state."""
+        if not settling:
+            return SampleVerdict(tuple(result.failed), tuple(result.undefined))
+        return SampleVerdict(tuple(c for c in result.failed if c not in self._state_invariants),
+                             tuple(c for c in result.undefined if c not in self._state_invariants))
+
     def describe_config(self) -> dict:
         """The environment's settings as the run configuration records them."""
         return {"window": self.window, "sample_period": self.sample_period,
                 "max_episode_steps": self.max_episode_steps, "history": self.history,
                 "observation_keys": list(self.observation_keys), "faults": list(self.faults),
                 "vehicle": getattr(self._link, "description", "?"),
+                "settle": {"file": str(self._settle.source) if self._settle.source else None,
+                           "seconds": dict(self._settle.seconds)},
                 "flight_events": dict(self._flight_event)}
 
     def close(self) -> None:
