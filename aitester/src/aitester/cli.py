@@ -9,6 +9,7 @@
     aitester replay  RUN_DIR EPISODE    re-fly one test path and re-check its constraints
     aitester export  RUN_DIR EPISODE    turn one test path into an executable pytest file
     aitester fly --events E1,E2,... --csv OUT.csv   fly a scripted flight, write its samples for eval-log
+    aitester eval-log --log F.tlog|F.bin|F.csv     check a recorded flight against the constraints offline
 
 Without ``--connect`` or ``--sitl``, the embedded simulator is started and stopped at exit.
 """
@@ -141,6 +142,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", type=Path, required=True, help="flight log to write (model-handler eval-log --log)")
     p.add_argument("--instance", type=int, help="embedded-simulator or SITL instance (port 5760 + 10 * N; "
                                                 "default: a free one for the embedded simulator, 0 for SITL)")
+    p.add_argument("--tlog", type=Path, help="also record the flight's MAVLink telemetry there, as MAVProxy does")
+
+    p = sub.add_parser("eval-log", help="check a recorded flight (.tlog, DataFlash .bin or eval-log CSV) against "
+                                        "the constraints, its states inferred from the log")
+    model, constraints = system_files(DEFAULT_SYSTEM)
+    p.add_argument("--log", type=Path, required=True, help="the flight log: .tlog, .bin or .csv")
+    p.add_argument("--model", type=Path, default=model, help=f"UML model (default {model.relative_to(REPO_ROOT)})")
+    p.add_argument("--constraints", type=Path, nargs="+", action="extend", metavar="OCL",
+                   help="OCL constraint files, evaluated together (default: the model's system's)")
+    p.add_argument("--per-sample", type=Path, metavar="FILE", help="eval-log's verdict of every sample, to FILE")
+    p.add_argument("--csv-out", type=Path, metavar="FILE", help="keep the samples converted from the log in FILE")
+    p.add_argument("--json", action="store_true", help="eval-log's per-state table as JSON")
     return parser
 
 
@@ -224,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
                          faults=args.faults or (), window=args.window, max_episode_steps=max(1, len(events)),
                          instance=args.instance)
         try:
-            flight = fly_script(env, events, args.csv, seed=args.seed)
+            flight = fly_script(env, events, args.csv, seed=args.seed, tlog=args.tlog)
         except ScriptError as e:
             print(f"aitester fly: {e}", file=sys.stderr)
             return 2
@@ -232,6 +245,14 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
         print(f"{flight.path}: {flight.rows} samples of {len(flight.steps)} events"
               + (f" (the flight ended: {flight.ended})" if flight.ended else ""))
+    elif args.command == "eval-log":
+        from aitester.offline import FlightLogError, evaluate_log
+        try:
+            return evaluate_log(args.log, args.model, _constraints(args), csv_out=args.csv_out,
+                                per_sample=args.per_sample, json=args.json)
+        except FlightLogError as e:
+            print(f"aitester eval-log: {e}", file=sys.stderr)
+            return 2
     elif args.command == "export":
         from aitester.export import export_test
         out = args.out or Path(args.run_dir) / "tests" / f"test_episode_{args.episode}.py"

@@ -10,11 +10,14 @@ flight-data keys (Contract 1) in name order, a key the vehicle did not report le
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence, TextIO
+
+from uav_commands.flightlog import record_tlog
 
 from aitester.env import UASTestEnv
 
@@ -68,9 +71,11 @@ def _check_script(env: UASTestEnv, events: Sequence[str]) -> None:
 
 
 def fly_script(env: UASTestEnv, events: Sequence[str], out: Path | str, *, seed: int,
-               printer: Callable[[str], None] | None = print) -> FlightLog:
+               printer: Callable[[str], None] | None = print, tlog: Path | str | None = None) -> FlightLog:
     """Reset ``env`` with ``seed``, fly ``events`` in order and write every sample to ``out`` (CSV, the
-    ``eval-log`` format). Stops early when the episode ends (goal, crash, lost link).
+    ``eval-log`` format). Stops early when the episode ends (goal, crash, lost link). With ``tlog``, every
+    MAVLink message received from the reset on is also written there as a MAVProxy-style telemetry log
+    (:func:`uav_commands.flightlog.record_tlog`), for ``aitester eval-log --log``.
 
     :raises ScriptError: an event unknown to the model (checked before anything is flown), or one not allowed
         in the state the machine has reached (the message names the event's position, the state and the events
@@ -79,6 +84,26 @@ def fly_script(env: UASTestEnv, events: Sequence[str], out: Path | str, *, seed:
     _check_script(env, events)
     out = Path(out)
     _, info = env.reset(seed=seed)
+    with _recording(env, tlog):
+        rows, flown, ended = _fly(env, events, printer)
+    with out.open("w", newline="", encoding="utf-8") as f:
+        write_log(f, rows)
+    return FlightLog(out, tuple(flown), len(rows), ended)
+
+
+def _recording(env: UASTestEnv, tlog: Path | str | None) -> contextlib.AbstractContextManager:
+    """Record the telemetry of ``env``'s vehicle into ``tlog`` (nothing when None). Started after the reset,
+    which reconnects to ArduPilot SITL."""
+    if tlog is None:
+        return contextlib.nullcontext()
+    vehicle = getattr(env._link, "_vehicle", None)  # the UastVehicle of a DroneKitLink
+    if vehicle is None:
+        raise ScriptError(f"--tlog needs a DroneKit vehicle; the environment flies {type(env._link).__name__}")
+    return record_tlog(vehicle, tlog)
+
+
+def _fly(env: UASTestEnv, events: Sequence[str], printer: Callable[[str], None] | None):
+    """Fly ``events`` in order: the CSV rows, the steps flown and the episode outcome if it ended."""
     rows: list[tuple[str, float | None, dict[str, float]]] = []
     flown: list[FlownStep] = []
     ended = None
@@ -102,9 +127,7 @@ def fly_script(env: UASTestEnv, events: Sequence[str], out: Path | str, *, seed:
             if position < len(events) and printer is not None:
                 printer(f"the flight ended ({ended}) after event {position}; {len(events) - position} not flown")
             break
-    with out.open("w", newline="", encoding="utf-8") as f:
-        write_log(f, rows)
-    return FlightLog(out, tuple(flown), len(rows), ended)
+    return rows, flown, ended
 
 
 def write_log(f: TextIO, rows: Sequence[tuple[str, float | None, dict[str, float]]]) -> None:

@@ -1,14 +1,16 @@
 """The state observer: turns the newest telemetry into one flight-data sample (Contract 1 keys, docs/INTERFACES.md
-"Flight data") and watches for crashes and failsafes."""
+"Flight data") and watches for crashes and failsafes.
+
+The observer reads its telemetry through :class:`Telemetry`, which a live :class:`~uav_commands.link.UastVehicle`
+and a recorded flight (:class:`uav_commands.flightlog.LogTelemetry`) both provide, so that live flights and logs
+map to flight data in one place."""
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from pymavlink import mavutil
-
-from uav_commands.link import UastVehicle
 
 mavlink = mavutil.mavlink
 
@@ -36,16 +38,43 @@ def wrap_180(angle: float) -> float:
     return (angle + 180.0) % 360.0 - 180.0
 
 
+@runtime_checkable
+class Telemetry(Protocol):
+    """The newest MAVLink message of each type, on vehicle time: what :class:`StateObserver` reads."""
+
+    def latest(self, name: str) -> Any:
+        """The newest message of type ``name`` (e.g. ``"VFR_HUD"``), or None if none arrived yet."""
+
+    def age(self, name: str) -> float | None:
+        """Vehicle seconds since the newest message of type ``name`` arrived, or None if none did."""
+
+    def vehicle_time(self) -> float:
+        """Vehicle seconds since boot."""
+
+    @property
+    def reboots(self) -> int:
+        """Reboots of the vehicle seen so far (its telemetry starts afresh at each)."""
+
+    @property
+    def statustext_count(self) -> int:
+        """STATUSTEXTs received so far."""
+
+    def statustexts_since(self, count: int) -> list[str]:
+        """Texts of the STATUSTEXTs that arrived after the ``count``-th one."""
+
+
 class StateObserver:
     """Samples the vehicle's telemetry into flight data, on vehicle time.
 
-    :param vehicle: a vehicle from :func:`uav_commands.connect`.
+    :param vehicle: a vehicle from :func:`uav_commands.connect`, or any other :class:`Telemetry` (a recorded
+        flight).
     :param period: vehicle seconds between two samples taken by :meth:`uav_commands.commands.CommandSet.execute`.
     """
 
-    def __init__(self, vehicle: UastVehicle, period: float = 0.5):
-        if not isinstance(vehicle, UastVehicle):
-            raise TypeError(f"StateObserver needs a vehicle from uav_commands.connect, got {type(vehicle).__name__}")
+    def __init__(self, vehicle: Telemetry, period: float = 0.5):
+        if not isinstance(vehicle, Telemetry):
+            raise TypeError(f"StateObserver needs a vehicle from uav_commands.connect or other Telemetry, got "
+                            f"{type(vehicle).__name__}")
         if period <= 0:
             raise ValueError(f"period must be > 0 vehicle seconds, got {period}")
         self.vehicle = vehicle
