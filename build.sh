@@ -36,6 +36,23 @@ setup_python() {
     echo "$want" >"$stamp"
 }
 
+# Debian packages, each installed only when the program it provides is missing (program:package): Graphviz's
+# dot draws the report's state machines; chromium opens the HTML report in aitester/tests/test_report_html.py.
+debian_packages() { echo "dot:graphviz chromium:chromium"; }
+
+setup_debian() {
+    local missing=() entry sudo=()
+    for entry in $(debian_packages); do
+        command -v "${entry%%:*}" >/dev/null 2>&1 || missing+=("${entry#*:}")
+    done
+    [[ ${#missing[@]} -eq 0 ]] && return
+    command -v apt-get >/dev/null || { log "install ${missing[*]} (Debian packages; no apt-get here)"; exit 1; }
+    [[ $EUID -eq 0 ]] || sudo=(sudo)
+    log "installing Debian packages: ${missing[*]}"
+    "${sudo[@]}" apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
 setup_java() {
     command -v mvn >/dev/null || { log "Maven (mvn) is required: apt-get install maven"; exit 1; }
     log "building the model handler with Maven"
@@ -44,6 +61,7 @@ setup_java() {
 }
 
 build() {
+    setup_debian
     setup_python
     setup_java
 }

@@ -122,6 +122,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="write the report of an experiment or run directory")
     p.add_argument("run_dir", type=Path)
+    p.add_argument("--mar-window", type=int, metavar="N",
+                   help="moving-average window n of the training curve: it grows from the first episode to n, then "
+                        "slides (default 10, aitester.report_plots.DEFAULT_CURVE_WINDOW; the paper's n = 350 is "
+                        "drawn too once a run has 350 episodes)")
 
     p = sub.add_parser("replay", help="re-fly one episode of a run and re-check its constraints")
     p.add_argument("run_dir", type=Path)
@@ -221,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         print(report)
     elif args.command == "report":
         from aitester.report import write_report
-        print(write_report(args.run_dir))
+        print(write_report(args.run_dir, mar_window=args.mar_window))
     elif args.command == "replay":
         from aitester.replay import replay
         result = replay(args.run_dir, args.episode, vehicle=_vehicle(args))

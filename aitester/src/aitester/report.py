@@ -14,7 +14,8 @@ violation (the shortest path that produced it). What it contains, and where each
   paths are the fired transitions of ``steps.csv``; the Wilcoxon signed-rank p-value and Cliff's delta of the
   per-episode diversities, paired by episode order (the i-th AITester evaluation episode with the i-th Random
   one, over the episodes both have).
-- **MAR** of the training returns (window ``min(n, episodes)``, the paper's n = 350): ``episodes.csv``.
+- **MAR** of the training returns (window ``min(n, episodes)``, the paper's n = 350 and the curve's n) and the
+  training curve (:mod:`aitester.report_plots`): ``episodes.csv``.
 - **Coverage** of the model's states, transitions and constraints (from the ``model_info`` describe() dict in
   the run configuration): ``steps.csv`` and ``samples.csv``.
 - **Time to first violation** in episodes and wall seconds (the sum of the durations ``t_wall`` of the episodes
@@ -26,27 +27,29 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import statistics
 from collections import Counter, defaultdict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, Mapping, Sequence
 
+from matplotlib.figure import Figure
+
+from aitester import report_graph as graphs
+from aitester import report_plots as plots
 from aitester import stats
 from aitester.export import export_test
+from aitester.report_html import write_html
 from aitester.results import Run, read_run, resolve_input_path
 
-__all__ = ["PHASES", "ShortestViolation", "coverage", "first_violation", "load_phases", "path_edges",
-           "shortest_violations", "violations_by_state", "write_report"]
+__all__ = ["PHASES", "ShortestViolation", "coverage", "fault_discovery_cell", "first_violation", "load_phases",
+           "path_edges", "seeds_spread", "shortest_violations", "violations_by_state", "write_report"]
 
 PHASES = ("aitester-train", "aitester-eval", "random-train", "random-eval")
-PAPER_MAR_WINDOW = 350
 ALPHA = 0.05
 
 Edge = tuple[str, str, str]
-
-
-def _label(phase: str) -> str:
-    return {"aitester": "AITester", "random": "Random"}.get(phase.split("-")[0], phase)
 
 
 # --- loading ---------------------------------------------------------------------------------------------------
@@ -216,7 +219,7 @@ def _rq1(phases: dict[str, Run], pair: tuple[str, str], title: str) -> list[str]
         return []
     data = {p: violations_by_state(phases[p]) for p in present}
     states = sorted(set().union(*(d.keys() for d in data.values())))
-    header = ["state"] + [f"{_label(p)} {what}" for p in present for what in ("OCL violations",
+    header = ["state"] + [f"{plots.label(p)} {what}" for p in present for what in ("OCL violations",
                                                                             "unique OCL violations")]
     rows = [[state] + [v for p in present for v in (data[p].get(state, (0, frozenset()))[0],
                                                     len(data[p].get(state, (0, frozenset()))[1]))]
@@ -226,7 +229,7 @@ def _rq1(phases: dict[str, Run], pair: tuple[str, str], title: str) -> list[str]
     lines = [f"### {title} ({', '.join(f'`{p}`' for p in present)})", ""] + _table(header, rows)
     for p in present:
         distinct = set().union(*(u for _, u in data[p].values())) if data[p] else set()
-        lines.append(f"- {_label(p)}: {len(distinct)} distinct constraints violated in any state"
+        lines.append(f"- {plots.label(p)}: {len(distinct)} distinct constraints violated in any state"
                      f"{': ' + ', '.join(sorted(distinct)) if distinct else ''}.")
     return lines + [""]
 
@@ -248,7 +251,7 @@ def _rq2(phases: dict[str, Run], pair: tuple[str, str], title: str) -> tuple[lis
             w = stats.wilcoxon_signed_rank(a[:n], b[:n])
             delta = stats.cliffs_delta(a[:n], b[:n])
             verdict = "<" if w.pvalue < ALPHA else ">="
-            lines += _table(["statistical test", f"{_label(present[0])} vs {_label(present[1])}"],
+            lines += _table(["statistical test", f"{plots.label(present[0])} vs {plots.label(present[1])}"],
                             [["pairs (episode order)", f"{n} ({w.n_nonzero} with a non-zero difference)"],
                              ["Wilcoxon signed-rank p-value", f"{w.pvalue:.6g} ({verdict} alpha = {ALPHA})"],
                              ["Cliff's delta", f"{delta:.6g} ({stats.cliffs_magnitude(delta)})"]])
@@ -267,52 +270,31 @@ def _rq2_formula() -> list[str]:
             "≤ large, Romano et al.). The i-th AITester episode is paired with the i-th Random episode.", ""]
 
 
-def _plot_mar(phases: dict[str, Run], window: int, out: Path) -> list[str]:
-    train = [p for p in ("aitester-train", "random-train") if p in phases] or list(phases)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    lines = ["## Moving average reward over training", ""]
+def _mar_section(phases: dict[str, Run], window: int, out: Path) -> list[str]:
+    curves = plots.training_curves(phases, window)
     rows = []
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for p in train:
-        returns = [e.ret for e in sorted(phases[p].episodes, key=lambda e: e.episode)]
-        n, mar = stats.moving_average(returns, window)
-        if mar:
-            ax.plot(range(n, n + len(mar)), mar, label=f"{_label(p)} ({p})")
-            rows.append([p, len(returns), n, _fmt(mar[-1]), _fmt(max(mar))])
-    ax.set_xlabel("episode")
-    ax.set_ylabel(f"moving average reward (window {window} or fewer)")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "mar.png", dpi=100)
-    plt.close(fig)
-    lines += _table(["phase", "episodes", "window n", "final MAR", "max MAR"], rows)
-    return lines + ["![MAR](mar.png)", ""]
+    for c in curves:
+        by_used: dict[int, list[float]] = {}
+        for n in (window, plots.PAPER_MAR_WINDOW):
+            used, mar = stats.moving_average(c.returns, n)
+            by_used.setdefault(used, mar)
+        rows += [[c.phase, len(c.returns), used, _fmt(mar[-1]), _fmt(max(mar))]
+                 for used, mar in sorted(by_used.items()) if mar]
+    plots.save(plots.training_curve_figure(curves, window), out / "mar.png")
+    return (["## Moving average reward over training", "",
+             f"MAR_N is the mean return of the n episodes up to N (the paper's equation, n = "
+             f"{plots.PAPER_MAR_WINDOW}); a run shorter than n uses all its episodes (one value). The curve draws "
+             f"it from the first episode on with n = {window} (the window grows until n, then slides; "
+             f"`aitester report --mar-window N`), and the paper's n = {plots.PAPER_MAR_WINDOW} too once a run "
+             f"has that many episodes; the dotted line is the trained agent's exploration rate epsilon.", ""]
+            + _table(["phase", "episodes", "window n", "final MAR", "max MAR"], rows) + ["![MAR](mar.png)", ""])
 
 
-def _plot_violations(phases: dict[str, Run], out: Path) -> list[str]:
-    evaluated = [p for p in ("aitester-eval", "random-eval") if p in phases] or list(phases)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    data = {p: violations_by_state(phases[p]) for p in evaluated}
-    states = sorted(set().union(*(d.keys() for d in data.values())))
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    width = 0.8 / max(1, len(evaluated))
-    for i, p in enumerate(evaluated):
-        ax.bar([k + i * width for k in range(len(states))], [data[p].get(s, (0, ()))[0] for s in states],
-               width, label=p)
-    ax.set_xticks([k + width * (len(evaluated) - 1) / 2 for k in range(len(states))], states, rotation=30,
-                  ha="right")
-    ax.set_ylabel("OCL violations")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "violations_by_state.png", dpi=100)
-    plt.close(fig)
-    return ["![OCL violations by state](violations_by_state.png)", ""]
+def _violations_plot(phases: dict[str, Run], pairs: list[tuple[tuple[str, ...], str]], out: Path) -> list[str]:
+    rows = [plots.violation_bars(title, {p: violations_by_state(phases[p]) for p in pair if p in phases})
+            for pair, title in pairs]
+    plots.save(plots.violations_figure(rows), out / "violations_by_state.png")
+    return ["![OCL violations (log scale) and unique violations per state](violations_by_state.png)", ""]
 
 
 def _plot_diversity(per_episode: dict[str, list[float]], out: Path) -> list[str]:
@@ -320,17 +302,13 @@ def _plot_diversity(per_episode: dict[str, list[float]], out: Path) -> list[str]
     shown = {p: v for p, v in shown.items() if v}
     if not shown:
         return []
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.add_subplot()
     ax.boxplot(list(shown.values()))
     ax.set_xticks(range(1, len(shown) + 1), list(shown))
     ax.set_ylabel("episode path diversity")
     fig.tight_layout()
-    fig.savefig(out / "path_diversity.png", dpi=100)
-    plt.close(fig)
+    plots.save(fig, out / "path_diversity.png")
     return ["![episode path diversity](path_diversity.png)", ""]
 
 
@@ -359,6 +337,64 @@ def _first_violation_section(phases: dict[str, Run]) -> list[str]:
         ["phase", "episodes until it", "episode", "step", "wall seconds"], rows)
 
 
+def _picture(graph, path: Path, out: Path, alt: str) -> list[str]:
+    """The Markdown of a Graphviz picture: the SVG when ``dot`` is installed, else a note (the DOT is kept)."""
+    if not graphs.dot_available():
+        source = path.with_suffix(".dot")
+        source.write_text(graph.source, encoding="utf-8")
+        return [f"Graphviz `dot` is not installed (`apt-get install graphviz`): the picture is not drawn; its "
+                f"source is [{source.relative_to(out).as_posix()}]({source.relative_to(out).as_posix()}).", ""]
+    graphs.render(graph, path)
+    return [f"![{alt}]({path.relative_to(out).as_posix()})", ""]
+
+
+def _machine_section(phases: dict[str, Run], pairs: list[tuple[tuple[str, ...], str]], out: Path) -> list[str]:
+    lines = ["## The state machine as flown", "",
+             "Every state of the flattened state machine, darker the more often it was visited (each approach's "
+             "visits and the OCL violations of each constraint failing there are in the box; a red border marks a "
+             "state with violations); one arrow per transition and approach that fired it (AITester blue, Random "
+             "orange), labelled with the event and how often, wider the more; grey: never fired. Drawn with "
+             "Graphviz (`aitester.report_graph`).", ""]
+    for pair, title in pairs:
+        present = {p: phases[p] for p in pair if p in phases}
+        if present:
+            name = f"state_machine_{title.lower().replace(' ', '_')}.svg"
+            lines += [f"### {title}", ""] + _picture(
+                graphs.machine_graph(graphs.machine_usage(present), f"{title}: {', '.join(present)}"), out / name,
+                out, f"state machine, {title.lower()}")
+    return lines
+
+
+PATHS_DIR = "paths"
+"""report/paths/<constraint>.svg: the picture of each unique violation's shortest path."""
+
+
+def _file_name(constraint: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", constraint)
+
+
+def _path_pictures(phases: dict[str, Run], found: list[ShortestViolation], out: Path) -> dict[str, list[str]]:
+    """Constraint -> the Markdown of its path picture, written under ``out/paths/``."""
+    directory = out / PATHS_DIR
+    directory.mkdir(exist_ok=True)
+    wanted = defaultdict(set)
+    for v in found:
+        wanted[v.phase].add((v.episode, v.step))
+    samples: dict[tuple[str, int, int], list] = defaultdict(list)
+    for phase, keys in wanted.items():
+        for sample in phases[phase].iter_samples():
+            if (sample.episode, sample.step) in keys:
+                samples[(phase, sample.episode, sample.step)].append(sample)
+    pictures = {}
+    for v in found:
+        picture = graphs.path_picture(phases[v.phase], v.phase, v.constraint, v.episode, v.step,
+                                      samples[(v.phase, v.episode, v.step)])
+        pictures[v.constraint] = _picture(graphs.path_graph(picture),
+                                          directory / f"{_file_name(v.constraint)}.svg", out,
+                                          f"shortest path violating {v.constraint}")
+    return pictures
+
+
 def _shortest_section(base: Path, phases: dict[str, Run], out: Path, single: bool) -> list[str]:
     found = shortest_violations(phases)
     lines = ["## Shortest path to each unique violation", ""]
@@ -366,6 +402,7 @@ def _shortest_section(base: Path, phases: dict[str, Run], out: Path, single: boo
         return lines + ["No constraint was violated.", ""]
     tests = out / "tests"
     tests.mkdir(exist_ok=True)
+    pictures = _path_pictures(phases, found, out)
     rows = []
     exported: dict[tuple[str, int, int], str] = {}
     for v in found:
@@ -375,19 +412,29 @@ def _shortest_section(base: Path, phases: dict[str, Run], out: Path, single: boo
             name = f"test_replay_{v.phase.replace('-', '_')}_ep{v.episode}_step{v.step}.py"
             export_test(run_dir, v.episode, tests / name, upto_step=v.step)
             exported[key] = name
+        picture = f"{PATHS_DIR}/{_file_name(v.constraint)}.svg"
         rows.append([v.constraint, v.phase, v.episode, v.step, v.events, " > ".join(v.path),
-                     f"[tests/{exported[key]}](tests/{exported[key]})"])
-    return lines + _table(["constraint", "phase", "episode", "step", "flight events", "state path",
-                           "replay test"], rows)
+                     f"[{picture}]({picture})", f"[tests/{exported[key]}](tests/{exported[key]})"])
+    lines += _table(["constraint", "phase", "episode", "step", "flight events", "state path", "picture",
+                     "replay test"], rows)
+    lines += ["### Test paths", "",
+              "Each unique violation's shortest path on the machine (the paper's test-path figure): the "
+              "transitions numbered in the order flown with the constraints failing in each window, and at the "
+              "violating state the constraint, its OCL text and the values of the first sample that broke it.", ""]
+    for v in found:
+        lines += pictures[v.constraint]
+    return lines
 
 
-def write_report(path: Path | str, *, mar_window: int = PAPER_MAR_WINDOW) -> Path:
-    """Write ``<path>/report/report.md`` (with plots and replay tests) for an experiment or a run directory,
-    or the summary of a multi-seed experiment directory (:func:`write_seeds_report`); returns the path of
-    report.md."""
+def write_report(path: Path | str, *, mar_window: int | None = None) -> Path:
+    """Write ``<path>/report/report.md`` and ``report.html`` (with plots, state-machine pictures and replay
+    tests) for an experiment or a run directory, or the summary of a multi-seed experiment directory
+    (:func:`write_seeds_report`); returns the path of report.md. ``mar_window``: the training curve's window
+    (None: :data:`aitester.report_plots.DEFAULT_CURVE_WINDOW`)."""
+    mar_window = plots.DEFAULT_CURVE_WINDOW if mar_window is None else mar_window
     base = Path(path)
     if (base / SEEDS_FILE).is_file():
-        return write_seeds_report(base)
+        return write_seeds_report(base, mar_window=mar_window)
     experiment, phases = load_phases(base)
     single = (base / "run.json").is_file()
     out = base / "report"
@@ -401,7 +448,8 @@ def write_report(path: Path | str, *, mar_window: int = PAPER_MAR_WINDOW) -> Pat
         (("aitester-eval", "random-eval"), "Evaluation"), (("aitester-train", "random-train"), "Training")]
     for pair, title in pairs:
         lines += _rq1(phases, pair, title)
-    lines += _plot_violations(phases, out)
+    lines += _violations_plot(phases, pairs, out)
+    lines += _machine_section(phases, pairs, out)
     lines += ["## RQ2: path diversity", ""] + _rq2_formula()
     per_episode: dict[str, list[float]] = {}
     for pair, title in pairs:
@@ -409,12 +457,13 @@ def write_report(path: Path | str, *, mar_window: int = PAPER_MAR_WINDOW) -> Pat
         lines += section
         per_episode.update(values)
     lines += _plot_diversity(per_episode, out)
-    lines += _plot_mar(phases, mar_window, out)
+    lines += _mar_section(phases, mar_window, out)
     lines += _coverage_section(phases)
     lines += _first_violation_section(phases)
     lines += _shortest_section(base, phases, out, single)
     report = out / "report.md"
     report.write_text("\n".join(lines), encoding="utf-8")
+    write_html(report)
     return report
 
 
@@ -518,15 +567,51 @@ def _seed_result(seed: int, directory: Path) -> SeedResult:
         {f: {p: fault_found_after(run, table[f]) for p, run in phases.items()} for f in seeded})
 
 
+def fault_discovery_cell(found_after: Sequence[int | None], seeds: int) -> str:
+    """How many of ``seeds`` found a fault, and the median and range of the episodes until it over those that did
+    (the median of an even count is the mean of the two middle values)."""
+    found = [k for k in found_after if k is not None]
+    if not found:
+        return f"0/{seeds} seeds"
+    return f"{len(found)}/{seeds} seeds, median {statistics.median(found):g}, range {min(found)}-{max(found)}"
+
+
 def _episodes(value: int | None) -> str:
     return "not found" if value is None else str(value)
 
 
-def write_seeds_report(path: Path | str) -> Path:
+def seeds_spread(seeds: Sequence[Mapping[str, Run]], window: int
+                 ) -> tuple[list[plots.SeedSpread], dict[str, list[tuple[float, float, float]]], list[str]]:
+    """What the summary's spread figure draws, from each seed's phases: the training curves' spread over the
+    seeds (moving average with ``window``), and per evaluation phase the quartiles over the seeds of the unique
+    violations in each state (0 where a seed had none), with those states."""
+    curves = [plots.seed_spread(p, [plots.moving_average_from_start(
+        [e.ret for e in sorted(phases[p].episodes, key=lambda e: e.episode)], window)
+        for phases in seeds if p in phases]) for p in PAIRS["training"]]
+    unique = [{p: {s: len(u) for s, (_, u) in violations_by_state(phases[p]).items()}
+               for p in PAIRS["evaluation"] if p in phases} for phases in seeds]
+    evaluation = [p for p in PAIRS["evaluation"] if any(p in u for u in unique)]
+    states = sorted({s for u in unique for p in evaluation for s in u.get(p, {})})
+    bars = {p: [plots.quartiles([u[p].get(s, 0) for u in unique if p in u]) for s in states] for p in evaluation}
+    return [c for c in curves if c.episodes], bars, states
+
+
+def _seeds_plot(results: list[SeedResult], window: int, out: Path) -> list[str]:
+    curves, bars, states = seeds_spread([r.phases for r in results], window)
+    plots.save(plots.seed_spread_figure(curves, window, bars, states), out / "seeds_spread.png")
+    return ["## Spread over the seeds", "",
+            f"Left: per training episode, the median over the seeds of the moving average return (window growing "
+            f"to n = {window}, as in each seed's training curve) and its interquartile band. Right: per flight "
+            "state, the median over the seeds of the evaluation's unique violations there, the bar spanning the "
+            "first to the third quartile.", "", "![spread over the seeds](seeds_spread.png)", ""]
+
+
+def write_seeds_report(path: Path | str, *, mar_window: int = plots.DEFAULT_CURVE_WINDOW) -> Path:
     """Write ``<path>/report/report.md`` summarising a multi-seed experiment (``seeds.json`` and one experiment
     directory per seed): per seed and pooled, unique violations of AITester vs Random, which seeded faults each
-    found and after how many episodes, and the Wilcoxon signed-rank / Cliff's delta comparisons. Each seed's
-    own report is written too (``seed-<k>/report/report.md``). Returns the summary's path."""
+    found and after how many episodes, the Wilcoxon signed-rank / Cliff's delta comparisons, and the spread of
+    the training curve and of the unique violations over the seeds. Each seed's own report is written too
+    (``seed-<k>/report/report.md``). Returns the summary's path."""
     base = Path(path)
     record = json.loads((base / SEEDS_FILE).read_text(encoding="utf-8"))
     done = [(k, base / d) for k, d in zip(record["seeds"], record["experiments"])
@@ -535,7 +620,7 @@ def write_seeds_report(path: Path | str) -> Path:
         raise FileNotFoundError(f"{base}: no seed experiment has finished (none has random-eval/episodes.csv)")
     results = [_seed_result(k, d) for k, d in done]
     for r in results:
-        write_report(r.directory)
+        write_report(r.directory, mar_window=mar_window)
     out = base / "report"
     out.mkdir(exist_ok=True)
     shown = {k: record.get(k) for k in ("system", "seeds", "faults", "vehicle", "train_episodes", "eval_episodes")}
@@ -608,16 +693,11 @@ def write_seeds_report(path: Path | str) -> Path:
         rows = [[r.seed, f] + [_episodes(r.faults[f].get(p)) for p in phase_names]
                 for r in results for f in faults if f in r.faults]
         lines += _table(["seed", "fault", *phase_names], rows)
-        rows = []
-        for f in faults:
-            cells = []
-            for p in phase_names:
-                found = [r.faults[f][p] for r in results if f in r.faults and r.faults[f].get(p) is not None]
-                median = sorted(found)[len(found) // 2] if found else None
-                cells.append(f"{len(found)}/{len(results)} seeds"
-                             + (f", median {median}, range {min(found)}-{max(found)}" if found else ""))
-            rows.append([f] + cells)
+        rows = [[f] + [fault_discovery_cell([r.faults[f].get(p) for r in results if f in r.faults], len(results))
+                       for p in phase_names] for f in faults]
         lines += ["Pooled:", ""] + _table(["fault", *phase_names], rows)
+    lines += _seeds_plot(results, mar_window, out)
     report = out / "report.md"
     report.write_text("\n".join(lines), encoding="utf-8")
+    write_html(report)
     return report
