@@ -1,5 +1,6 @@
-"""One ArduPlane flight on real SITL through every verb, in flight order, each test asserting on the telemetry
-the verb produced. Needs ``ARDUPILOT_SITL_PLANE`` (or ``ARDUPILOT_SITL`` naming an ``arduplane`` binary)."""
+"""One ArduPlane flight through every verb, in flight order, each test asserting on the telemetry the verb
+produced: on the embedded plane (``uav-sim --vehicle plane``, in CI) and, when ``ARDUPILOT_SITL_PLANE`` (or
+``ARDUPILOT_SITL`` naming an ``arduplane`` binary) is set, on real ArduPlane SITL, with the same assertions."""
 
 from __future__ import annotations
 
@@ -9,13 +10,12 @@ import os
 from pathlib import Path
 
 import pytest
-from uast_testsupport import Flight, start_flight
+from uast_testsupport import Flight, first_free_instance, start_flight
 
 from uav_commands import Outcome
 from uav_commands.observer import wrap_180
-from uav_commands.vehicles import SitlVehicle
+from uav_commands.vehicles import EmbeddedVehicle, SitlVehicle
 
-pytestmark = pytest.mark.sitl
 ALT = "LocationGlobalRelative.altitude_AGL"
 PLANE_INSTANCE = int(os.environ.get("UAST_SITL_PLANE_INSTANCE", "4"))
 """SITL -I instance (tcp 5760 + 10 * I) of the plane, beside the copter's."""
@@ -50,13 +50,19 @@ class LoggedFlight(Flight):
         return result
 
 
-@pytest.fixture(scope="module")
-def plane():
+def plane_simulator(kind: str):
+    if kind == "embedded":
+        return EmbeddedVehicle(instance=first_free_instance(range(20, 200)), speedup=0, seed=7, vehicle="plane")
     binary = plane_binary()
     if not binary:
         pytest.skip("neither ARDUPILOT_SITL_PLANE nor an ARDUPILOT_SITL arduplane binary is set")
-    flight = start_flight(SitlVehicle(binary=binary, instance=PLANE_INSTANCE, speedup=PLANE_SPEEDUP, model="plane"),
-                          LoggedFlight)
+    return SitlVehicle(binary=binary, instance=PLANE_INSTANCE, speedup=PLANE_SPEEDUP, model="plane")
+
+
+@pytest.fixture(scope="module", params=[pytest.param("embedded", marks=pytest.mark.e2e),
+                                        pytest.param("sitl", marks=pytest.mark.sitl)])
+def plane(request):
+    flight = start_flight(plane_simulator(request.param), LoggedFlight)
     yield flight
     flight.vehicle.close()
     flight.simulator.stop()

@@ -789,12 +789,14 @@ class Simulator:
                                                        frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z, 0))
 
     def _on_mission_count(self, link, msg) -> None:
+        # ArduPilot asks for each item with MISSION_REQUEST (MissionItemProtocol::queued_request_send) and takes
+        # MISSION_ITEM or MISSION_ITEM_INT in answer; DroneKit answers MISSION_REQUEST only
         if msg.count <= 1:
             self.vehicle.mission = []
             self._mission_ack(link, msg, S.MAV_MISSION_ACCEPTED)
             return
         self.upload = (link, msg.count, [])
-        link.send(mavlink.MAVLink_mission_request_int_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, 0))
+        link.send(mavlink.MAVLink_mission_request_message(msg.get_srcSystem(), msg.get_srcComponent(), 0, 0))
 
     def _mission_ack(self, link, msg, result: int) -> None:
         link.send(mavlink.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(), result, 0))
@@ -826,8 +828,8 @@ class Simulator:
             self.upload = None
             self._mission_ack(link, msg, S.MAV_MISSION_ACCEPTED)
         else:
-            link.send(mavlink.MAVLink_mission_request_int_message(msg.get_srcSystem(), msg.get_srcComponent(),
-                                                                  nxt, 0))
+            link.send(mavlink.MAVLink_mission_request_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                              nxt, 0))
 
     def _on_mission_clear_all(self, link, msg) -> None:
         self.vehicle.mission = []

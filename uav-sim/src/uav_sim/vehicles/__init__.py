@@ -6,7 +6,7 @@ import importlib
 from dataclasses import dataclass
 
 DEFAULT_VEHICLE = "copter"
-VEHICLE_CLASSES = {"copter": "uav_sim.vehicles.copter.vehicle:Copter"}
+VEHICLE_CLASSES = {"copter": "uav_sim.vehicles.copter.vehicle:Copter", "plane": "uav_sim.vehicles.plane.vehicle:Plane"}
 """--vehicle name -> module:class, imported on demand."""
 
 
