@@ -92,17 +92,19 @@ class EmbeddedVehicle:
     :param faults: ``SIM_FAULT_*`` names to switch on at start (``uav-sim/README.md``).
     :param lockstep: vehicle time advances only when the client grants it (docs/INTERFACES.md "Lockstep").
     :param ready_timeout: wall seconds to wait for the ready line.
+    :param vehicle: ``uav-sim --vehicle``: ``copter`` (ArduCopter) or ``plane`` (ArduPlane).
     """
 
     def __init__(self, instance: int = 0, speedup: float = 0.0, seed: int = 1,
                  home: tuple[float, float, float, float] = DEFAULT_HOME, faults: Sequence[str] = (),
-                 lockstep: bool = True, ready_timeout: float = 30.0):
+                 lockstep: bool = True, ready_timeout: float = 30.0, vehicle: str = "copter"):
         if instance < 0:
             raise ValueError(f"instance must be >= 0, got {instance}")
         if speedup < 0:
             raise ValueError(f"speedup must be >= 0 (0: as fast as possible), got {speedup}")
         self.instance, self.speedup, self.seed = instance, speedup, seed
         self.home, self.faults, self.lockstep = home, tuple(faults), lockstep
+        self.vehicle = vehicle
         self.ready_timeout = ready_timeout
         self.connection_string = f"tcp:127.0.0.1:{BASE_PORT + 10 * instance}"
         self.process: subprocess.Popen | None = None
@@ -116,7 +118,8 @@ class EmbeddedVehicle:
                                     "(pip install -e uav-sim)")
         cmd = [exe, "--instance", str(self.instance), "--speedup", f"{self.speedup:g}", "--seed", str(self.seed),
                f"--home={_format_home(self.home)}",  # '=': a southern latitude starts with '-'
-               "--exit-with-parent"]  # a killed owner must not leave its vehicle running
+               "--exit-with-parent",  # a killed owner must not leave its vehicle running
+               "--vehicle", self.vehicle]
 
         for fault in self.faults:
             cmd += ["--fault", fault]
