@@ -109,6 +109,9 @@ class ModelGateway:
         self.jvm_args = tuple(jvm_args)
         self.restarts = 0
         self.port: int | None = None
+        #: The longest JSON request the gateway takes (``ModelHandler.MAX_REQUEST_CHARS``, docs/INTERFACES.md),
+        #: read from the JVM at start; :meth:`evaluate_batch` splits longer batches.
+        self.max_request_chars = 0
         self._process: subprocess.Popen[bytes] | None = None
         self._gateway: JavaGateway | None = None
         self._entry: Any = None
@@ -144,6 +147,7 @@ class ModelGateway:
         self._gateway = JavaGateway(gateway_parameters=GatewayParameters(
             address="127.0.0.1", port=port, auth_token=token, auto_convert=False, eager_load=True))
         self._entry = self._gateway.entry_point
+        self.max_request_chars = int(self._gateway.jvm.org.uast.modelhandler.ModelHandler.MAX_REQUEST_CHARS)
 
     def _await_ready(self, lines: queue.Queue[str | None]) -> int:
         while True:
@@ -259,9 +263,30 @@ class ModelGateway:
         return EvaluationResult.from_json(json.loads(self._call("evaluate", state, json.dumps(dict(sample)))))
 
     def evaluate_batch(self, state: str, samples: Sequence[Mapping[str, float]]) -> list[EvaluationResult]:
-        """:meth:`evaluate` for many samples in one call."""
-        payload = json.dumps([dict(s) for s in samples])
-        return [EvaluationResult.from_json(r) for r in json.loads(self._call("evaluateBatch", state, payload))]
+        """:meth:`evaluate` for many samples: one call, or several when the batch's JSON is longer than the
+        gateway takes in one request (:attr:`max_request_chars`), the results in the samples' order."""
+        results: list[EvaluationResult] = []
+        for payload in self._batches([json.dumps(dict(s)) for s in samples]):
+            results += [EvaluationResult.from_json(r) for r in json.loads(self._call("evaluateBatch", state, payload))]
+        return results
+
+    def _batches(self, encoded: Sequence[str]) -> list[str]:
+        """JSON arrays of the ``encoded`` samples, in order, each at most :attr:`max_request_chars` long (a
+        single sample longer than that goes alone, for the gateway to refuse with its message)."""
+        limit = self.max_request_chars
+        batches: list[str] = []
+        chunk: list[str] = []
+        length = 2  # the brackets
+        for sample in encoded:
+            added = len(sample) + (2 if chunk else 0)  # ", " between samples
+            if chunk and length + added > limit:
+                batches.append("[" + ", ".join(chunk) + "]")
+                chunk, length, added = [], 2, len(sample)
+            chunk.append(sample)
+            length += added
+        if chunk or not batches:
+            batches.append("[" + ", ".join(chunk) + "]")
+        return batches
 
     def resolve(self, state: str, event: str, sample: Mapping[str, float]) -> str | None:
         """The target of ``event`` from ``state``, guards evaluated on ``sample``; None when no guard holds."""
