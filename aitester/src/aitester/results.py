@@ -24,6 +24,7 @@ import datetime as _dt
 import hashlib
 import io
 import json
+import logging
 import os
 import platform
 from dataclasses import dataclass
@@ -32,6 +33,8 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from aitester.config import constraint_files
+
+log = logging.getLogger(__name__)
 
 __all__ = [
     "EPISODE_OUTCOMES",
@@ -293,14 +296,17 @@ class RunWriter:
         window, sample_period, max_episode_steps, hyperparameters, model_info); stored in ``run.json``.
     :param resume: continue an existing run: keep ``run.json`` (the new config must have the same seed), drop
         torn last lines and the steps and samples of the episode that was in flight.
+    :param episodes_before: with ``resume``, also drop every episode numbered this or higher (the training
+        state to continue from was saved after this many episodes, so those are flown again).
     """
 
-    def __init__(self, run_dir: Path, config: dict, *, resume: bool = False) -> None:
+    def __init__(self, run_dir: Path, config: dict, *, resume: bool = False,
+                 episodes_before: int | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         run_json = self.run_dir / RUN_JSON
         if resume and run_json.exists():
-            self.meta = self._resume(run_json, config)
+            self.meta = self._resume(run_json, config, episodes_before)
         else:
             if (self.run_dir / EPISODES_CSV).exists() and _complete_lines(self.run_dir / EPISODES_CSV)[1:]:
                 raise FileExistsError(f"{self.run_dir}: holds a run already (episodes.csv has rows); "
@@ -328,15 +334,22 @@ class RunWriter:
         return {"format": 1, "config": config, "seed": config.get("seed"), "agent": config.get("agent"),
                 "versions": _versions(), "sha256": hashes, "started": _now(), "resumed": []}
 
-    def _resume(self, run_json: Path, config: dict) -> dict:
+    def _resume(self, run_json: Path, config: dict, episodes_before: int | None) -> dict:
         meta = json.loads(run_json.read_text(encoding="utf-8"))
         if meta.get("seed") != config.get("seed"):
             raise ValueError(f"{run_json}: cannot resume with seed {config.get('seed')!r}, "
                              f"the run was started with seed {meta.get('seed')!r}")
         episodes_csv = self.run_dir / EPISODES_CSV
-        self._rewrite(episodes_csv, _complete_lines(episodes_csv))
+        lines = _complete_lines(episodes_csv)
+        kept = lines[:1] + [line for line in lines[1:]
+                            if episodes_before is None or self._episode_of(line, episodes_csv) < episodes_before]
+        if len(kept) < len(lines):
+            log.warning("%s: the training state was saved after %d episodes; the results of the %d episode(s) "
+                        "after them are dropped and those episodes flown again", self.run_dir, episodes_before,
+                        len(lines) - len(kept))
+        self._rewrite(episodes_csv, kept)
         completed = {r.episode for r in self._read_episodes()}
-        for name, columns in ((STEPS_CSV, STEPS_COLUMNS), (SAMPLES_CSV, SAMPLES_COLUMNS)):
+        for name in (STEPS_CSV, SAMPLES_CSV):
             path = self.run_dir / name
             lines = _complete_lines(path)
             keep = lines[:1] + [line for line in lines[1:] if self._episode_of(line, path) in completed]

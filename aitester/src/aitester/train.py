@@ -174,21 +174,26 @@ def train(cfg: RunConfig, env: UASTestEnv | None = None) -> Path:
         agent: Agent = cls(env.observation_space, env.action_space, seed=cfg.seed,
                            hyperparameters=cfg.hyperparameters)
         hyperparameters = agent.hyperparameters()
-        # 4. results, resumption
-        writer = RunWriter(run_dir, run_record(cfg, env, hyperparameters), resume=cfg.resume)
+        # 4. results, resumption: the checkpoint is written after an episode's results, so a run stopped in
+        # between has results of an episode the checkpoint has not learnt from; that episode is flown again
+        # (same seed, same training state), which gives the run it would have been without the stop.
+        checkpoints = run_dir / "checkpoints"
+        resume_file = checkpoints / RESUME_CHECKPOINT
+        learnt = None
+        if cfg.resume and cls.learns and resume_file.exists():
+            agent.load_checkpoint(resume_file)
+            learnt = agent.episode
+        writer = RunWriter(run_dir, run_record(cfg, env, hyperparameters), resume=cfg.resume,
+                           episodes_before=learnt)
         completed = writer.completed_episodes()
         first = len(completed)
         if completed != list(range(first)):
             raise ValueError(f"{run_dir}: completed episodes {completed} are not 0..{first - 1}")
-        checkpoints = run_dir / "checkpoints"
-        resume_file = checkpoints / RESUME_CHECKPOINT
-        if cfg.resume and first and cls.learns:
-            if not resume_file.exists():
-                raise FileNotFoundError(f"{run_dir}: {first} episodes completed but no {resume_file} to resume")
-            agent.load_checkpoint(resume_file)
-            if agent.episode != first:
-                log.warning("%s holds episode %d, results %d: episodes after the checkpoint are kept, their "
-                            "learning is redone from the checkpoint", resume_file, agent.episode, first)
+        if cfg.resume and first and cls.learns and learnt is None:
+            raise FileNotFoundError(f"{run_dir}: {first} episodes completed but no {resume_file} to resume")
+        if learnt is not None and learnt != first:
+            raise ValueError(f"{resume_file} holds the training state after {learnt} episodes, but {run_dir} "
+                             f"has results of only {first}")
         agent.episode = first
         with recorded_episodes(cfg, env, writer, first, hyperparameters) as (recorder, logger):
             # 5. the loop

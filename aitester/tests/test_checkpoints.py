@@ -1,0 +1,128 @@
+"""Checkpoints hold the whole training state: after ``load_checkpoint`` every part of it equals what was saved,
+and a run stopped and resumed flies, learns and saves exactly what the run without the stop does."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from aitester.agents.dqn_lstm import DQNLSTMAgent
+from aitester.config import RunConfig
+from aitester.results import read_run
+from aitester.train import MODEL_FILE, RESUME_CHECKPOINT, train
+from aitester_fakes import make_toy_env
+
+FAST = {"batch_size": 16, "learning_starts": 16, "epsilon_decay": 15.0, "target_update": 3}
+
+
+def run_cfg(run_dir, episodes, **kw):
+    return RunConfig(run_dir=run_dir, episodes=episodes, seed=4, max_episode_steps=20, tensorboard=False,
+                     progress=False, **kw)
+
+
+def fly_and_learn(agent: DQNLSTMAgent, env, episodes: int) -> list[int]:
+    """Episodes of the toy environment with exploration and learning; returns the actions taken."""
+    actions = []
+    for _ in range(episodes):
+        obs, _ = env.reset(seed=agent.episode)
+        state, done, start = None, False, True
+        while not done:
+            action, state = agent.predict(obs, state, start)
+            obs, reward, terminated, truncated, info = env.step(action)
+            agent.observe(state, action, reward, obs, terminated, truncated, info)
+            actions.append(action)
+            start, done = False, terminated or truncated
+        agent.end_episode(agent.episode)
+    return actions
+
+
+def assert_state_dicts_equal(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for name in a:
+        torch.testing.assert_close(a[name], b[name], rtol=0, atol=0, msg=lambda m: f"{name}: {m}")
+
+
+def test_load_checkpoint_restores_every_part_of_the_training_state(tmp_path):
+    env = make_toy_env(max_episode_steps=20)
+    saved = DQNLSTMAgent(env.observation_space, env.action_space, seed=3, hyperparameters=FAST)
+    fly_and_learn(saved, env, 7)
+    assert saved.memory.size > FAST["batch_size"] and saved.optimizer.state_dict()["state"]
+    # 7 episodes with a target update every 3: the target is the policy of episode 6, not the current one
+    assert any(not torch.equal(p, saved.target.state_dict()[k]) for k, p in saved.policy.state_dict().items())
+    torch.manual_seed(1234)  # the global torch generator is part of the training state too
+    torch_rng = torch.get_rng_state()
+    numpy_rng = saved.rng.bit_generator.state
+    saved.save_checkpoint(tmp_path / "c.zip")
+
+    loaded = DQNLSTMAgent(env.observation_space, env.action_space, seed=99, hyperparameters=FAST)
+    torch.manual_seed(0)
+    loaded.load_checkpoint(tmp_path / "c.zip")
+
+    assert_state_dicts_equal(loaded.policy.state_dict(), saved.policy.state_dict())
+    assert_state_dicts_equal(loaded.target.state_dict(), saved.target.state_dict())
+    saved_opt, loaded_opt = saved.optimizer.state_dict(), loaded.optimizer.state_dict()
+    assert loaded_opt["param_groups"] == saved_opt["param_groups"]
+    assert loaded_opt["state"].keys() == saved_opt["state"].keys()
+    for index, moments in saved_opt["state"].items():
+        assert_state_dicts_equal(loaded_opt["state"][index], moments)  # step, exp_avg, exp_avg_sq
+    for name, array in saved.memory.state_dict().items():
+        np.testing.assert_array_equal(loaded.memory.state_dict()[name], array, err_msg=name)
+    assert (loaded.memory.position, loaded.memory.size) == (saved.memory.position, saved.memory.size)
+    assert (loaded.episode, loaded.global_step, loaded.epsilon) == (saved.episode, saved.global_step,
+                                                                   saved.epsilon)
+    assert torch.equal(torch.get_rng_state(), torch_rng)
+    assert loaded.rng.bit_generator.state == numpy_rng
+
+    # and both go on identically: the same exploration, the same replay batches, the same gradient steps
+    torch.set_rng_state(torch_rng)
+    after_saved = fly_and_learn(saved, make_toy_env(max_episode_steps=20), 3)
+    torch.set_rng_state(torch_rng)
+    after_loaded = fly_and_learn(loaded, make_toy_env(max_episode_steps=20), 3)
+    assert after_loaded == after_saved
+    assert_state_dicts_equal(loaded.policy.state_dict(), saved.policy.state_dict())
+
+
+def assert_same_run(resumed, uninterrupted) -> None:
+    a, b = read_run(resumed), read_run(uninterrupted)
+    assert [(e.episode, e.ret, e.length, e.outcome, e.path, e.seed) for e in a.episodes] == \
+        [(e.episode, e.ret, e.length, e.outcome, e.path, e.seed) for e in b.episodes]
+    assert [(s.episode, s.step, s.action, s.reward, s.failed) for s in a.steps] == \
+        [(s.episode, s.step, s.action, s.reward, s.failed) for s in b.steps]
+
+
+def test_a_resumed_run_equals_the_uninterrupted_one_episode_for_episode(tmp_path):
+    uninterrupted = train(run_cfg(tmp_path / "whole", 12, hyperparameters=FAST), env=make_toy_env(max_episode_steps=20))
+    stopped = tmp_path / "stopped"
+    train(run_cfg(stopped, 5, hyperparameters=FAST), env=make_toy_env(max_episode_steps=20))
+    train(run_cfg(stopped, 12, hyperparameters=FAST, resume=True), env=make_toy_env(max_episode_steps=20))
+    assert_same_run(stopped, uninterrupted)
+    whole = DQNLSTMAgent.load(uninterrupted / MODEL_FILE)
+    resumed = DQNLSTMAgent.load(stopped / MODEL_FILE)
+    assert_state_dicts_equal(resumed.policy.state_dict(), whole.policy.state_dict())
+
+
+def test_an_episode_recorded_after_the_last_checkpoint_is_flown_again(tmp_path, caplog):
+    """A stop between an episode's results and the checkpoint written after it: the episode the training state
+    has not learnt from is flown again from the checkpoint, not kept unlearnt."""
+    uninterrupted = train(run_cfg(tmp_path / "whole", 9, hyperparameters=FAST), env=make_toy_env(max_episode_steps=20))
+    stopped = tmp_path / "stopped"
+    train(run_cfg(stopped, 6, hyperparameters=FAST, checkpoint_every=4), env=make_toy_env(max_episode_steps=20))
+    checkpoints = stopped / "checkpoints"
+    shutil.copy(checkpoints / "aitester_4_episodes.zip", checkpoints / RESUME_CHECKPOINT)
+    with caplog.at_level("WARNING"):
+        train(run_cfg(stopped, 9, hyperparameters=FAST, resume=True), env=make_toy_env(max_episode_steps=20))
+    assert "saved after 4 episodes; the results of the 2 episode(s) after them are dropped" in caplog.text
+    assert_same_run(stopped, uninterrupted)
+
+
+def test_a_checkpoint_ahead_of_the_results_is_refused(tmp_path):
+    run = train(run_cfg(tmp_path / "run", 6, hyperparameters=FAST, checkpoint_every=3),
+                env=make_toy_env(max_episode_steps=20))
+    rows = (run / "episodes.csv").read_text().splitlines(keepends=True)
+    (run / "episodes.csv").write_text("".join(rows[:4]))  # results of episodes 0..2, training state after 6
+    with pytest.raises(ValueError, match=r"resume.zip holds the training state after 6 episodes, but .* has "
+                                         r"results of only 3"):
+        train(run_cfg(run, 9, hyperparameters=FAST, resume=True), env=make_toy_env(max_episode_steps=20))
