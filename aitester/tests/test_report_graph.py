@@ -85,3 +85,13 @@ def test_every_unique_violation_has_its_path_picture(tmp_path):
     # C2 names no keys: the failing sample is shown whole.
     assert c2["violation"][1][1:] == ["failed in 1 of 1 samples of step 2; first failing sample:",
                                       "UAV.altitude = 12.5", "UAV.thrust = 0.5"]
+
+
+def test_without_graphviz_the_report_keeps_the_dot_sources(tmp_path, monkeypatch):
+    exp = experiment(tmp_path)
+    monkeypatch.setenv("PATH", str(tmp_path / "no-programs"))  # no dot on PATH
+    text = report.write_report(exp, mar_window=2).read_text()
+    assert "Graphviz `dot` is not installed" in text and "[paths/C1.dot](paths/C1.dot)" in text
+    assert (exp / "report" / "paths" / "C1.dot").read_text().startswith("digraph path {")
+    assert not (exp / "report" / "paths" / "C1.svg").exists()
+    assert (exp / "report" / "report.html").is_file()
