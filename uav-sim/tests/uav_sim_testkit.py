@@ -60,8 +60,10 @@ class Gcs:
 
     def __init__(self, port: int, rate_hz: int = 10) -> None:
         self.m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255, source_component=190)
-        if self.m.wait_heartbeat(timeout=REPLY_TIMEOUT) is None:
+        heartbeat = self.m.wait_heartbeat(timeout=REPLY_TIMEOUT)
+        if heartbeat is None:
             raise AssertionError("no HEARTBEAT from the simulator")
+        self.modes = mavutil.mode_mapping_byname(heartbeat.type)  # the vehicle's mode names -> numbers
         self.m.mav.request_data_stream_send(1, 1, mavlink.MAV_DATA_STREAM_ALL, rate_hz, 1)
         self.texts: list[str] = []
         self.last: dict[str, object] = {}
@@ -114,8 +116,7 @@ class Gcs:
         return ack.result
 
     def set_mode(self, name: str) -> int:
-        return self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                            {v: k for k, v in mavutil.mode_mapping_acm.items()}[name])
+        return self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, self.modes[name])
 
     def arm(self) -> int:
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)

@@ -50,6 +50,7 @@ PITOT_BIAS = 6.0  # m/s
 PITOT_BLOCK_AFTER = 30.0  # s airborne before the pitot of PITOT_BLOCKED ices over
 TECS_OSC_AMPLITUDE = math.radians(10.0)
 TECS_OSC_HZ = 0.4
+FLARE_PITCH_GAIN = 0.3  # rad/s of nose-up pitch per m/s of sink above the flare's sink target
 LAND_STOPPED_SPEED = 1.0  # m/s of ground speed under which a landed plane counts as stopped
 NAV_TAKEOFF, NAV_LAND, NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_TIME, NAV_LOITER_TO_ALT = (
     S.MAV_CMD_NAV_TAKEOFF, S.MAV_CMD_NAV_LAND, S.MAV_CMD_NAV_WAYPOINT, S.MAV_CMD_NAV_LOITER_UNLIM,
@@ -133,6 +134,7 @@ class Plane(Vehicle):
         self.mission_index = 0
         self.land_stage = ""  # "" | approach | flare | rollout | done
         self.land_complete_t: float | None = None
+        self.flare_pitch = 0.0
         self.last_yaw = self.air.yaw
         self.on_params_changed()
 
@@ -696,6 +698,7 @@ class Plane(Vehicle):
             timed = not self.fault["LATE_FLARE"] and sink > 0.1 and height / sink <= p["LAND_FLARE_SEC"]
             if height <= flare_alt or timed or not self.flying:
                 self.land_stage = "flare"
+                self.flare_pitch = a.pitch
                 self.hold_course = math.atan2(a.ve, a.vn)
                 self.say(SEVERITY_INFO, f"Flare {height:.1f}m sink={sink:.2f} speed={speed:.1f} dist={remaining:.1f}")
             else:
@@ -706,9 +709,13 @@ class Plane(Vehicle):
             if not self.flying:
                 self.land_stage = "rollout"
             else:
-                pitch, _ = self._tecs(alt, speed, speed_weight=0.0, throttle_limits=(0.0, 0.0),
-                                      height_rate_demand=-p["TECS_LAND_SINK"])
-                return 0.0, max(pitch, math.radians(p["LAND_PITCH_CD"] * 0.01)), 0.0
+                # an exponential flare: the sink rate may be the height over LAND_FLARE_SEC, down to
+                # TECS_LAND_SINK; the nose rises while the aircraft sinks faster
+                sink_target = max(p["TECS_LAND_SINK"], height / max(p["LAND_FLARE_SEC"], 0.5))
+                self.flare_pitch += FLARE_PITCH_GAIN * (sink - sink_target) * CONTROL_DT
+                self.flare_pitch = clamp(self.flare_pitch, math.radians(p["LAND_PITCH_CD"] * 0.01),
+                                         math.radians(p["LIM_PITCH_MAX"] * 0.01))
+                return 0.0, self.flare_pitch, 0.0
         # roll-out: throttle off, brakes, nose wheel on the heading
         if self.land_complete_t is None and math.hypot(a.vn, a.ve) < LAND_STOPPED_SPEED:
             self.land_complete_t = self.t
