@@ -76,7 +76,7 @@ def test_files_have_the_agreed_columns_and_separators(tmp_path):
         _fly(w, 0, steps=1)
     steps = (run_dir / "steps.csv").read_text().splitlines()
     assert steps[0] == ",".join(results.STEPS_COLUMNS)
-    assert steps[1] == "0,0,Armed,2,takeoff,1,Takeoff,3.0,C1;C2,C9,DONE,12.25,0.0"
+    assert steps[1] == "0,0,Armed,2,takeoff,1,Takeoff,3.0,C1;C2,C9,DONE,12.25,0.0,,"
     episodes = (run_dir / "episodes.csv").read_text().splitlines()
     assert episodes[0] == "episode,return,length,outcome,path,unique_violations,n_unique,t_wall,seed"
     assert episodes[1] == "0,4.5,2,goal,Idle > Armed > Takeoff,C1;C2,2,1.5,100"

@@ -92,7 +92,8 @@ def _common(p: argparse.ArgumentParser, *, episodes: bool = True, learning: bool
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aitester", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="log at INFO level, the autopilot's STATUSTEXTs included")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train an agent")
@@ -182,6 +183,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if not args.verbose:
+        # The autopilot's STATUSTEXTs, which DroneKit logs on "autopilot" (a refused pre-arm check as CRITICAL),
+        # are events of the test: steps.csv and run.log record them; the terminal shows them only with -v.
+        for handler in logging.getLogger().handlers:
+            handler.addFilter(lambda record: record.name != "autopilot")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     if getattr(args, "resume", False) and args.run_dir is None and args.command != "experiment":
         build_parser().error(f"{args.command} --resume needs --run-dir (the run to continue)")

@@ -12,7 +12,7 @@ import time
 import gymnasium as gym
 
 from aitester.config import episode_seed
-from aitester.results import EpisodeRecord, RunWriter, StepRecord
+from aitester.results import EpisodeRecord, RunWriter, StepRecord, format_statustexts
 
 
 class RunRecorder(gym.Wrapper):
@@ -61,7 +61,8 @@ class RunRecorder(gym.Wrapper):
             episode=self.episode, step=self._step, state=info["state"], action=int(action), event=info["event"],
             correct=bool(info["correct"]), next_state=info["next_state"], reward=float(reward),
             failed=tuple(info["failed"]), undefined=tuple(info["undefined"]), outcome=info["outcome"],
-            t_vehicle=float(info["t_vehicle"]), t_wall=t_step))
+            t_vehicle=float(info["t_vehicle"]), t_wall=t_step, message=str(info.get("message", "")),
+            autopilot=format_statustexts(info.get("statustexts", ()))))
         if info["samples"]:
             self.writer.write_samples(self.episode, self._step, info["next_state"], info["samples"],
                                       info["results"], t_vehicle=info.get("sample_times"))

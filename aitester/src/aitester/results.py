@@ -4,18 +4,25 @@ Layout of one run directory::
 
     run.json      configuration, seed, agent, library versions, sha256 of the model and constraints files,
                   start time (and one entry per resume)
-    steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall
+    steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall,
+                  message,autopilot
     samples.csv   episode,step,state,t_vehicle,failed,undefined,sample      (sample = one JSON object)
     episodes.csv  episode,return,length,outcome,path,unique_violations,n_unique,t_wall,seed
     paths.txt     <episode>\\t<state> > <state> > ...
+    run.log       the log of the run while a RunWriter is open: the tool's warnings (and its INFO lines with
+                  ``aitester -v``) and the autopilot's STATUSTEXTs that DroneKit logs at WARNING and above
 
 Constraint id lists are joined by ``;`` and state paths by `` > ``. ``t_vehicle`` is vehicle seconds at the end
 of the step; ``t_wall`` is the wall-clock duration in seconds of the step (steps.csv) or of the whole episode,
-reset included (episodes.csv), so that durations add up across a resumed run.  Every append is flushed and fsync'd before
-the call returns, so a run killed at any moment loses at most the row being written; that row is then a torn
-last line (no trailing newline), which both :func:`read_run` and ``RunWriter(..., resume=True)`` discard.
-An episode is complete once its row is in ``episodes.csv``; resuming drops the steps and samples of the
-episode that was in flight, so that it can be flown again from its start.
+reset included (episodes.csv), so that durations add up across a resumed run. ``message`` is what the flight
+event reported (done, timed out, or refused with the COMMAND_ACK result and the autopilot's reason);
+``autopilot`` is every STATUSTEXT the autopilot sent during the step, ``<vehicle s> s <SEVERITY>: <text>``
+joined by `` | `` (e.g. ``4.0 s CRITICAL: PreArm: RTL mode not armable``): events of the test, which the terminal
+shows only with ``aitester -v``. A steps.csv written before these two columns existed reads with both empty.
+Every append is flushed and fsync'd before the call returns, so a run killed at any moment loses at most the
+row being written; that row is then a torn last line (no trailing newline), which both :func:`read_run` and
+``RunWriter(..., resume=True)`` discard. An episode is complete once its row is in ``episodes.csv``; resuming
+drops the steps and samples of the episode that was in flight, so that it can be flown again from its start.
 """
 from __future__ import annotations
 
@@ -44,6 +51,7 @@ __all__ = [
     "RunWriter",
     "SampleRecord",
     "StepRecord",
+    "format_statustexts",
     "read_run",
     "resolve_constraint_paths",
     "resolve_input_path",
@@ -52,7 +60,11 @@ __all__ = [
 EPISODE_OUTCOMES = ("goal", "crash", "truncated", "link_lost", "aborted")
 
 STEPS_COLUMNS = ("episode", "step", "state", "action", "event", "correct", "next_state", "reward", "failed",
-                 "undefined", "outcome", "t_vehicle", "t_wall")
+                 "undefined", "outcome", "t_vehicle", "t_wall", "message", "autopilot")
+STEPS_COLUMNS_BEFORE_MESSAGES = STEPS_COLUMNS[:-2]
+"""The header of steps.csv in runs recorded before ``message`` and ``autopilot``: still read, and upgraded on
+resume."""
+STATUSTEXT_SEPARATOR = " | "
 SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample")
 EPISODES_COLUMNS = ("episode", "return", "length", "outcome", "path", "unique_violations", "n_unique", "t_wall",
                     "seed")
@@ -62,6 +74,8 @@ STEPS_CSV = "steps.csv"
 SAMPLES_CSV = "samples.csv"
 EPISODES_CSV = "episodes.csv"
 PATHS_TXT = "paths.txt"
+RUN_LOG = "run.log"
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
 ID_SEPARATOR = ";"
 PATH_SEPARATOR = " > "
@@ -91,6 +105,22 @@ class StepRecord:
     outcome: str
     t_vehicle: float
     t_wall: float
+    message: str = ""
+    """What the flight event reported (empty for an incorrect action)."""
+    autopilot: str = ""
+    """The autopilot's STATUSTEXTs of the step (:func:`format_statustexts`)."""
+
+
+def format_statustexts(records: Iterable[Sequence[Any]]) -> str:
+    """``(vehicle s, severity, text)`` records as the ``autopilot`` column: ``4.0 s CRITICAL: PreArm: ...``
+    joined by :data:`STATUSTEXT_SEPARATOR`."""
+    return STATUSTEXT_SEPARATOR.join(f"{float(t):.1f} s {severity}: {_one_line(text)}"
+                                     for t, severity, text in records)
+
+
+def _one_line(text: str) -> str:
+    # a row is one physical line: resume and the torn-line check split the files on newlines
+    return " ".join(str(text).split())
 
 
 @dataclass(frozen=True)
@@ -195,14 +225,18 @@ def _complete_lines(path: Path) -> list[str]:
     return lines[:-1]  # after the last "\n" is either "" or a torn line
 
 
-def _rows(path: Path, columns: Sequence[str]) -> Iterator[tuple[int, dict[str, str]]]:
-    """(line number, row) of each complete data row; the header must match ``columns``."""
+def _rows(path: Path, columns: Sequence[str],
+          older: Sequence[str] | None = None) -> Iterator[tuple[int, dict[str, str]]]:
+    """(line number, row) of each complete data row; the header must match ``columns``, or ``older`` (the first
+    columns of ``columns``, a file written before the others existed: they read as empty)."""
     lines = _complete_lines(path)
     if not lines:
         return
     header = next(csv.reader([lines[0]]))
     if tuple(header) != tuple(columns):
-        raise RunFormatError(f"{path}:1:1: header {','.join(header)!r} != expected {','.join(columns)!r}")
+        if older is None or tuple(header) != tuple(older):
+            raise RunFormatError(f"{path}:1:1: header {','.join(header)!r} != expected {','.join(columns)!r}")
+        lines = lines[:1] + [line + "," * (len(columns) - len(older)) for line in lines[1:]]
     # csv handles quoted newlines; feed it the complete part and track physical line numbers.
     reader = csv.reader(io.StringIO("".join(line + "\n" for line in lines[1:])))
     for fields in reader:
@@ -232,7 +266,8 @@ def _step_from_row(path: Path, line: int, row: Mapping[str, str]) -> StepRecord:
         episode=p("episode", int), step=p("step", int), state=row["state"], action=p("action", int),
         event=row["event"], correct=p("correct", bool), next_state=row["next_state"], reward=p("reward", float),
         failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), outcome=row["outcome"],
-        t_vehicle=p("t_vehicle", float), t_wall=p("t_wall", float))
+        t_vehicle=p("t_vehicle", float), t_wall=p("t_wall", float), message=row["message"],
+        autopilot=row["autopilot"])
 
 
 def _episode_from_row(path: Path, line: int, row: Mapping[str, str]) -> EpisodeRecord:
@@ -315,10 +350,14 @@ class RunWriter:
                 (self.run_dir / name).unlink(missing_ok=True)
             self.meta = self._new_meta(config)
             self._write_json(run_json, self.meta)
+        self._add_message_columns(self.run_dir / STEPS_CSV)
         self._steps = _AppendFile(self.run_dir / STEPS_CSV, STEPS_COLUMNS)
         self._samples = _AppendFile(self.run_dir / SAMPLES_CSV, SAMPLES_COLUMNS)
         self._episodes = _AppendFile(self.run_dir / EPISODES_CSV, EPISODES_COLUMNS)
         self._paths = _AppendFile(self.run_dir / PATHS_TXT, None)
+        self._log = logging.FileHandler(self.run_dir / RUN_LOG, encoding="utf-8")
+        self._log.setFormatter(logging.Formatter(LOG_FORMAT))
+        logging.getLogger().addHandler(self._log)
 
     # --- creation and resume -------------------------------------------------------------------------------
 
@@ -360,6 +399,13 @@ class RunWriter:
                                                "config": config})
         self._write_json(run_json, meta)
         return meta
+
+    @classmethod
+    def _add_message_columns(cls, steps_csv: Path) -> None:
+        """A resumed run recorded before steps.csv had ``message`` and ``autopilot``: add them, empty."""
+        lines = _complete_lines(steps_csv)
+        if lines and tuple(next(csv.reader([lines[0]]))) == STEPS_COLUMNS_BEFORE_MESSAGES:
+            cls._rewrite(steps_csv, [",".join(STEPS_COLUMNS)] + [line + ",," for line in lines[1:]])
 
     @staticmethod
     def _episode_of(line: str, path: Path) -> int | None:
@@ -408,7 +454,8 @@ class RunWriter:
         self._steps.write_rows([(
             record.episode, record.step, record.state, record.action, record.event, int(bool(record.correct)),
             record.next_state, _number(record.reward), _join_ids(record.failed), _join_ids(record.undefined),
-            record.outcome, _number(record.t_vehicle), _number(record.t_wall))])
+            record.outcome, _number(record.t_vehicle), _number(record.t_wall), _one_line(record.message),
+            record.autopilot)])
 
     def write_samples(self, episode: int, step: int, state: str, samples: Sequence[Mapping[str, float]],
                       results: Sequence[Any], *, t_vehicle: Sequence[float] | None = None) -> None:
@@ -444,6 +491,8 @@ class RunWriter:
     def close(self) -> None:
         for f in (self._steps, self._samples, self._episodes, self._paths):
             f.close()
+        logging.getLogger().removeHandler(self._log)
+        self._log.close()
 
     def __enter__(self) -> RunWriter:
         return self
@@ -467,7 +516,8 @@ class Run:
         self.config: dict = self.meta.get("config", {})
         steps_csv = self.run_dir / STEPS_CSV
         self.steps: list[StepRecord] = [_step_from_row(steps_csv, line, row)
-                                        for line, row in _rows(steps_csv, STEPS_COLUMNS)]
+                                        for line, row in _rows(steps_csv, STEPS_COLUMNS,
+                                                               STEPS_COLUMNS_BEFORE_MESSAGES)]
         episodes_csv = self.run_dir / EPISODES_CSV
         self.episodes: list[EpisodeRecord] = [_episode_from_row(episodes_csv, line, row)
                                               for line, row in _rows(episodes_csv, EPISODES_COLUMNS)]
