@@ -1,9 +1,11 @@
 """Real-time factor of the embedded simulator with a DroneKit client attached at DroneKit's default stream rates
-(REQUEST_DATA_STREAM all at 4 Hz), free-running, on the ground and while flying (take-off, hover, circle), and
-its launch-to-armable time; ArduPilot SITL side by side at the same speed-ups when ARDUPILOT_SITL is set.
+(REQUEST_DATA_STREAM all at 4 Hz), free-running, on the ground and while flying (copter: take-off, hover, circle;
+plane: take-off, loiter, circle), and its launch-to-armable time; ArduPilot SITL side by side at the same
+speed-ups when ARDUPILOT_SITL (copter) or ARDUPILOT_SITL_PLANE (plane) is set.
 
-    .venv/bin/python bench/sim_speed.py [--speedup 20 0] [--seconds 60] [--seed 1]
+    .venv/bin/python bench/sim_speed.py [--vehicle copter|plane] [--speedup 20 0] [--seconds 60] [--seed 1]
     ARDUPILOT_SITL=/work/sitl/bin/arducopter .venv/bin/python bench/sim_speed.py
+    ARDUPILOT_SITL_PLANE=/work/sitl/bin/arduplane .venv/bin/python bench/sim_speed.py --vehicle plane
 
 ``--speedup 0`` runs the embedded simulator as fast as it can, and SITL at ``--speedup`` :data:`SITL_FLAT_OUT`
 (SITL has no "as fast as possible" setting; that speed-up is beyond what it reaches). Every phase waits on
@@ -29,13 +31,17 @@ SITL_INSTANCES = (3, 4, 5)
 SITL_FLAT_OUT = 1000.0
 STREAM_RATE = 4
 """Hz, DroneKit's default REQUEST_DATA_STREAM rate."""
-TAKEOFF_ALTITUDE = 10.0  # m above home
+TAKEOFF_ALTITUDE = 10.0  # m above home, the copter's
+PLANE_TAKEOFF_MARGIN = 2.0  # m under TKOFF_ALT at which the plane's take-off counts as done (as its verb waits)
 COMMAND_TIMEOUT = 600.0
 """Vehicle seconds a mode change, arming or take-off may take to show: a free-running vehicle flies on while
 the client acts, 600 vehicle s is ~5 wall s flat out."""
-BENCH_PARAMETERS = {"DISARM_DELAY": 0, "RC_OVERRIDE_TIME": 120}
-"""Set on both vehicles before flying: flat out, the client's take-off may come more than the default 10 vehicle
-s after arming (auto-disarm), and its RC override refresh more than 3 vehicle s apart."""
+BENCH_PARAMETERS = {"copter": {"DISARM_DELAY": 0, "RC_OVERRIDE_TIME": 120}, "plane": {"RC_OVERRIDE_TIME": 120}}
+"""Set on both vehicles (embedded and SITL) before flying: flat out, the client's take-off may come more than the
+default 10 vehicle s after arming (the copter's auto-disarm), and its RC override refresh more than 3 vehicle s
+apart."""
+SITL_ENVIRONMENT = {"copter": ("ARDUPILOT_SITL", "quad"), "plane": ("ARDUPILOT_SITL_PLANE", "plane")}
+"""Per vehicle: the variable naming the SITL binary, and its --model."""
 WALL_WATCHDOG = 300.0
 """Wall seconds any one phase may take before the benchmark gives up on the vehicle."""
 TIME_MESSAGES = ("SYSTEM_TIME", "ATTITUDE", "GLOBAL_POSITION_INT")
@@ -94,34 +100,64 @@ class VehicleClock:
         return Phase(name, self.now - t0, time.monotonic() - w0)
 
 
-def fly(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) -> list[Phase]:
-    """Ground, then GUIDED take-off to 10 m, hover, and CIRCLE (throttle stick centred by RC override, refreshed
-    every vehicle second: the simulated transmitter holds it at the bottom)."""
-    phases = [clock.run("ground", seconds)]
-    for name, value in BENCH_PARAMETERS.items():
+def arm_in(vehicle: dronekit.Vehicle, clock: VehicleClock, mode: str, kind: str) -> None:
+    for name, value in BENCH_PARAMETERS[kind].items():
         vehicle.parameters[name] = value
-    vehicle.mode = VehicleMode("GUIDED")
-    clock.run("GUIDED", COMMAND_TIMEOUT, done=lambda: vehicle.mode.name == "GUIDED")
+    vehicle.mode = VehicleMode(mode)
+    clock.run(mode, COMMAND_TIMEOUT, done=lambda: vehicle.mode.name == mode)
     vehicle.armed = True
     clock.run("arm", COMMAND_TIMEOUT, done=lambda: vehicle.armed)
     if not vehicle.armed:
         raise RuntimeError(f"did not arm within {COMMAND_TIMEOUT:.0f} vehicle s (mode {vehicle.mode.name})")
-    vehicle.simple_takeoff(TAKEOFF_ALTITUDE)
-    altitude = lambda: vehicle.location.global_relative_frame.alt or 0.0  # noqa: E731
-    phases.append(clock.run("takeoff", COMMAND_TIMEOUT, done=lambda: altitude() >= TAKEOFF_ALTITUDE - 0.5))
-    if altitude() < TAKEOFF_ALTITUDE - 1.0:
-        raise RuntimeError(f"take-off reached only {altitude():.1f} m in {COMMAND_TIMEOUT:.0f} vehicle s")
-    phases.append(clock.run("hover", seconds))
+
+
+def climb(vehicle: dronekit.Vehicle, clock: VehicleClock, altitude: float, margin: float) -> Phase:
+    height = lambda: vehicle.location.global_relative_frame.alt or 0.0  # noqa: E731
+    phase = clock.run("takeoff", COMMAND_TIMEOUT, done=lambda: height() >= altitude - margin)
+    if height() < altitude - 2 * margin:
+        raise RuntimeError(f"take-off reached only {height():.1f} m in {COMMAND_TIMEOUT:.0f} vehicle s")
+    return phase
+
+
+def circle(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) -> Phase:
+    """CIRCLE with the throttle stick centred by RC override, refreshed every vehicle second (the simulated
+    transmitter holds it at the bottom)."""
     centre_throttle = lambda: vehicle.channels.overrides.__setitem__("3", 1500)  # noqa: E731
     centre_throttle()
     vehicle.mode = VehicleMode("CIRCLE")
-    phases.append(clock.run("circle", seconds, each_second=centre_throttle))
+    phase = clock.run("circle", seconds, each_second=centre_throttle)
     if vehicle.mode.name != "CIRCLE":
         raise RuntimeError(f"CIRCLE refused: mode is {vehicle.mode.name}")
+    return phase
+
+
+def fly_copter(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) -> list[Phase]:
+    """Ground, then GUIDED take-off to 10 m, hover, and CIRCLE."""
+    phases = [clock.run("ground", seconds)]
+    arm_in(vehicle, clock, "GUIDED", "copter")
+    vehicle.simple_takeoff(TAKEOFF_ALTITUDE)
+    phases.append(climb(vehicle, clock, TAKEOFF_ALTITUDE, 0.5))
+    phases.append(clock.run("hover", seconds))
+    phases.append(circle(vehicle, clock, seconds))
     return phases
 
 
-def measure(label: str, start, stop, connection: str, seconds: float) -> dict[str, float]:
+def fly_plane(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) -> list[Phase]:
+    """Ground, then armed in MANUAL, a TAKEOFF-mode take-off to TKOFF_ALT, LOITER, and CIRCLE."""
+    phases = [clock.run("ground", seconds)]
+    arm_in(vehicle, clock, "MANUAL", "plane")
+    vehicle.mode = VehicleMode("TAKEOFF")
+    phases.append(climb(vehicle, clock, vehicle.parameters["TKOFF_ALT"], PLANE_TAKEOFF_MARGIN))
+    vehicle.mode = VehicleMode("LOITER")
+    phases.append(clock.run("loiter", seconds))
+    phases.append(circle(vehicle, clock, seconds))
+    return phases
+
+
+FLIGHTS = {"copter": fly_copter, "plane": fly_plane}
+
+
+def measure(label: str, start, stop, connection: str, seconds: float, kind: str) -> dict[str, float]:
     """Launch (``start``), connect DroneKit, wait armable, fly; figures of one configuration."""
     w0 = time.monotonic()
     start()
@@ -136,7 +172,7 @@ def measure(label: str, start, stop, connection: str, seconds: float) -> dict[st
                 raise RuntimeError(f"{label}: not armable after {armable.vehicle_s:.0f} vehicle s")
             figures = {"launch_s": launched, "launch_to_armable_s": time.monotonic() - w0,
                        "armable_at_vehicle_s": clock.now}
-            phases = fly(vehicle, clock, seconds)
+            phases = FLIGHTS[kind](vehicle, clock, seconds)
         finally:
             vehicle.close()
     finally:
@@ -180,32 +216,39 @@ def main() -> int:
     ap.add_argument("--speedup", type=float, nargs="+", default=[20.0, 0.0], help="0 = as fast as possible")
     ap.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds of the ground, hover and circle phases")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--vehicle", choices=sorted(FLIGHTS), default="copter")
     args = ap.parse_args()
-    sitl = os.environ.get("ARDUPILOT_SITL")
-    phases = (f"ground {args.seconds:g} s, take-off {TAKEOFF_ALTITUDE:g} m, hover {args.seconds:g} s, "
-              f"circle {args.seconds:g} s; {' '.join(f'{k}={v}' for k, v in BENCH_PARAMETERS.items())}")
+    kind = args.vehicle
+    sitl_variable, sitl_model = SITL_ENVIRONMENT[kind]
+    sitl = os.environ.get(sitl_variable)
+    flight = (f"take-off {TAKEOFF_ALTITUDE:g} m, hover {args.seconds:g} s" if kind == "copter" else
+              f"take-off to TKOFF_ALT, loiter {args.seconds:g} s")
+    phases = (f"ground {args.seconds:g} s, {flight}, circle {args.seconds:g} s; "
+              f"{' '.join(f'{k}={v}' for k, v in BENCH_PARAMETERS[kind].items())}")
     flying_rtf: dict[float, float] = {}
     for speedup in args.speedup:
         instance = free_embedded_instance()
-        sim = EmbeddedVehicle(instance=instance, speedup=speedup, seed=args.seed, home=DEFAULT_HOME, lockstep=False)
-        print(f"config: vehicle=uav-sim instance={instance} speedup={speedup:g} lockstep=off seed={args.seed} "
-              f"client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
-        figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds)
+        sim = EmbeddedVehicle(instance=instance, speedup=speedup, seed=args.seed, home=DEFAULT_HOME, lockstep=False,
+                              vehicle=kind)
+        print(f"config: vehicle=uav-sim --vehicle {kind} instance={instance} speedup={speedup:g} lockstep=off "
+              f"seed={args.seed} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
+        figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind)
         report(f"uav-sim speedup={speedup:g}", figures)
         flying_rtf[speedup] = figures["flying_rtf"]
         if not sitl:
-            print("config: vehicle=ardupilot-sitl skipped (ARDUPILOT_SITL not set)", flush=True)
+            print(f"config: vehicle=ardupilot-sitl skipped ({sitl_variable} not set)", flush=True)
             continue
         sitl_instance = free_sitl_instance()
         sitl_speedup = speedup or SITL_FLAT_OUT
         if sitl_instance is None:
             print(f"config: vehicle=ardupilot-sitl skipped (instances {SITL_INSTANCES} all in use)", flush=True)
             continue
-        vehicle = SitlVehicle(binary=sitl, instance=sitl_instance, speedup=sitl_speedup, home=DEFAULT_HOME)
+        vehicle = SitlVehicle(binary=sitl, instance=sitl_instance, speedup=sitl_speedup, home=DEFAULT_HOME,
+                              model=sitl_model)
         print(f"config: vehicle=ardupilot-sitl binary={sitl} instance={sitl_instance} speedup={sitl_speedup:g} "
-              f"model=quad client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
+              f"model={sitl_model} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
         report(f"ardupilot-sitl speedup={sitl_speedup:g}",
-               measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds))
+               measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds, kind))
     print(f"realtime_factor={flying_rtf.get(0.0, flying_rtf[args.speedup[-1]]):.1f}")
     return 0
 

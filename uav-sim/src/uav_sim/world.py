@@ -50,12 +50,13 @@ class Wind:
         self.next_gust = rng.uniform(self.GUST_INTERVAL_MIN, self.GUST_INTERVAL_MAX)
         self.gust_end = 0.0
 
-    def update(self, t: float, speed: float, from_deg: float, turbulence: float, gusts: bool
+    def update(self, t: float, speed: float, from_deg: float, turbulence: float, gusts: bool, dt: float = DT
                ) -> tuple[float, float, float]:
+        """The wind (m/s NED) at time t, the turbulence advanced by dt s."""
         to_rad = math.radians(from_deg + 180.0)
         n, e = speed * math.cos(to_rad), speed * math.sin(to_rad)
         if turbulence > 0.0:
-            a = DT / self.TURB_TAU
+            a = dt / self.TURB_TAU
             s = turbulence * math.sqrt(2.0 * a)
             g = self.rng.gauss
             self.turb_n += -a * self.turb_n + s * g(0.0, 1.0)

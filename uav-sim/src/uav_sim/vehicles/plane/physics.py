@@ -1,5 +1,5 @@
 """Fixed-wing flight physics: a point mass under lift, drag, side force, thrust and gravity, with attitude dynamics
-driven by the control surfaces, on plain floats.
+driven by the control surfaces, on plain floats, in fixed steps of the length the vehicle passes in.
 
 Frames: NED world (north, east, down, metres from home), FRD body. Attitude is kept as Euler angles (roll, pitch,
 yaw) whose rates follow the surfaces through a first-order lag, scaled by dynamic pressure; the nose weathercocks
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from uav_sim.world import DT, GRAVITY
+from uav_sim.world import GRAVITY
 
 MASS = 2.0  # kg
 WING_AREA = 0.45  # m^2
@@ -29,9 +29,7 @@ CY_BETA = 0.8  # per rad, side-force coefficient of sideslip
 THRUST_STATIC = 24.0  # N at full throttle, standing
 PROP_PITCH_SPEED = 35.0  # m/s of forward speed at which the propeller stops giving thrust
 MOTOR_TAU = 0.15  # s, first-order lag of the motor and propeller
-MOTOR_LAG = DT / MOTOR_TAU
 SURFACE_TAU = 0.08  # s, lag of the attitude rates behind the surfaces (servo and airframe inertia)
-SURFACE_LAG = DT / SURFACE_TAU
 ROLL_RATE_AUTHORITY = math.radians(180.0)  # rad/s of roll rate at full aileron and the reference airspeed
 PITCH_RATE_AUTHORITY = math.radians(90.0)  # rad/s of pitch rate at full elevator and the reference airspeed
 YAW_RATE_AUTHORITY = math.radians(40.0)  # rad/s of yaw rate at full rudder and the reference airspeed
@@ -97,11 +95,11 @@ class Airframe:
     def total_motor_output(self) -> float:
         return self.throttle
 
-    def step(self, aileron: float, elevator: float, rudder: float, throttle: float, brake: float,
+    def step(self, dt: float, aileron: float, elevator: float, rudder: float, throttle: float, brake: float,
              wind_n: float, wind_e: float, wind_d: float) -> None:
-        """One step with the surfaces (-1..1, positive rolls right, pitches up, yaws right), throttle and brake
-        (0..1) held, in the wind (m/s NED)."""
-        self.throttle += (throttle - self.throttle) * MOTOR_LAG
+        """One step of dt s with the surfaces (-1..1, positive rolls right, pitches up, yaws right), throttle
+        and brake (0..1) held, in the wind (m/s NED)."""
+        self.throttle += (throttle - self.throttle) * dt / MOTOR_TAU
         self.motor[0] = self.throttle
         an, ae, ad = self.vn - wind_n, self.ve - wind_e, self.vd - wind_d
         speed = math.sqrt(an * an + ae * ae + ad * ad)
@@ -151,28 +149,30 @@ class Airframe:
 
         if self.on_ground:
             acc_n, acc_e, acc_d, want_roll, want_pitch, want_yaw = self._ground(
-                acc_n, acc_e, acc_d, want_pitch, rudder, brake)
+                dt, acc_n, acc_e, acc_d, want_pitch, rudder, brake)
 
-        self.roll_rate += (want_roll - self.roll_rate) * SURFACE_LAG
-        self.pitch_rate += (want_pitch - self.pitch_rate) * SURFACE_LAG
-        self.yaw_rate += (want_yaw - self.yaw_rate) * (SURFACE_LAG if not self.on_ground else 1.0)
-        self.roll = max(-math.pi, min(math.pi, self.roll + self.roll_rate * DT))
-        self.pitch = max(-1.5, min(1.5, self.pitch + self.pitch_rate * DT))
-        self.yaw = (self.yaw + self.yaw_rate * DT + math.pi) % (2.0 * math.pi) - math.pi
+        lag = dt / SURFACE_TAU
+        self.roll_rate += (want_roll - self.roll_rate) * lag
+        self.pitch_rate += (want_pitch - self.pitch_rate) * lag
+        self.yaw_rate += (want_yaw - self.yaw_rate) * (lag if not self.on_ground else 1.0)
+        self.roll = (self.roll + self.roll_rate * dt + math.pi) % (2.0 * math.pi) - math.pi
+        pitch = self.pitch + self.pitch_rate * dt
+        self.pitch = -1.5 if pitch < -1.5 else 1.5 if pitch > 1.5 else pitch
+        self.yaw = (self.yaw + self.yaw_rate * dt + math.pi) % (2.0 * math.pi) - math.pi
         if self.on_ground:
             self.roll, self.roll_rate = 0.0, 0.0
             if self.pitch <= 0.0 and self.pitch_rate <= 0.0:
                 self.pitch, self.pitch_rate = 0.0, 0.0
             self.pitch = min(self.pitch, TAIL_STRIKE_PITCH)
 
-        self.vn += acc_n * DT
-        self.ve += acc_e * DT
-        self.vd += acc_d * DT
+        self.vn += acc_n * dt
+        self.ve += acc_e * dt
+        self.vd += acc_d * dt
         if self.on_ground:
             self._roll_along()
-        self.pn += self.vn * DT
-        self.pe += self.ve * DT
-        self.pd += self.vd * DT
+        self.pn += self.vn * dt
+        self.pe += self.ve * dt
+        self.pd += self.vd * dt
         if self.pd >= 0.0 and not self.on_ground:
             self._touch_down()
         self._update_rotation()
@@ -187,7 +187,7 @@ class Airframe:
         self.fy = self.r01 * sn + self.r11 * se + self.r21 * sd
         self.fz = self.r02 * sn + self.r12 * se + self.r22 * sd
 
-    def _ground(self, acc_n, acc_e, acc_d, want_pitch, rudder, brake):
+    def _ground(self, dt, acc_n, acc_e, acc_d, want_pitch, rudder, brake):
         """On the wheels: the runway carries what the wing does not, the wheels steer and roll."""
         if acc_d < 0.0 and not self.crashed:  # the wing lifts more than the weight: airborne
             self.on_ground = False
@@ -199,12 +199,12 @@ class Airframe:
             decel = 3.0 * GRAVITY
         # friction opposes the roll and can stop it, never reverse it
         drive = acc_n * math.cos(self.yaw) + acc_e * math.sin(self.yaw)
-        if abs(speed) > decel * DT:
+        if abs(speed) > decel * dt:
             acc_along = drive - math.copysign(decel, speed)
         elif abs(drive) > decel:
             acc_along = drive - math.copysign(decel, drive)
         else:
-            acc_along = -speed / DT
+            acc_along = -speed / dt
         acc_n, acc_e = acc_along * math.cos(self.yaw), acc_along * math.sin(self.yaw)
         want_pitch -= NOSE_WHEEL_LOAD
         yaw_rate = speed * math.tan(rudder * STEER_ANGLE_MAX) / WHEELBASE

@@ -24,6 +24,8 @@ from uav_sim.world import DT, Battery, Home, Wind
 
 S = mavlink
 CONTROL_DT = CONTROL_STEPS * DT
+PHYSICS_STEPS = 2  # server steps per airframe step: the airframe integrates at 100 Hz
+PHYSICS_DT = PHYSICS_STEPS * DT
 MANUAL, CIRCLE, STABILIZE, FBWA, FBWB, CRUISE, AUTO, RTL, LOITER, TAKEOFF, GUIDED = 0, 1, 2, 5, 6, 7, 10, 11, 12, 13, 15
 MODE_NAMES = {MANUAL: "MANUAL", CIRCLE: "CIRCLE", STABILIZE: "STABILIZE", FBWA: "FBWA", FBWB: "FBWB",
               CRUISE: "CRUISE", AUTO: "AUTO", RTL: "RTL", LOITER: "LOITER", TAKEOFF: "TAKEOFF", GUIDED: "GUIDED"}
@@ -378,21 +380,26 @@ class Plane(Vehicle):
 
     # -- the main loop ---------------------------------------------------------------------------------
     def step(self) -> None:
+        """One server step of DT: the airframe integrates every PHYSICS_STEPS of them, the controllers, wind
+        and battery every CONTROL_STEPS (ArduPlane's 50 Hz loop)."""
         a = self.air
         self.t = (self.steps + 1) * DT
-        if self.steps % CONTROL_STEPS == 0:
+        control = self.steps % CONTROL_STEPS == 0
+        if control:
             self._control()
+            p = self.params.values
+            self.wind_vec = self.wind.update(self.t, p["SIM_WIND_SPD"], p["SIM_WIND_DIR"], p["SIM_WIND_TURB"], False,
+                                             CONTROL_DT)
+            self.battery.step(CURRENT_AVIONICS + CURRENT_FULL_THROTTLE * a.throttle ** 1.5, CONTROL_DT)
         self.steps += 1
-        p = self.params
-        self.wind_vec = self.wind.update(self.t, p["SIM_WIND_SPD"], p["SIM_WIND_DIR"], p["SIM_WIND_TURB"], False)
-        was_on_ground = a.on_ground
-        ail, elev, rud = self.surfaces
-        a.step(ail, elev, rud, self.throttle_out if self.armed else 0.0, self.brake, *self.wind_vec)
-        if was_on_ground and not a.on_ground:
-            self.airborne_since = self.t
-        elif a.on_ground and not was_on_ground:
-            self._touched_down()
-        self.battery.step(CURRENT_AVIONICS + CURRENT_FULL_THROTTLE * a.throttle ** 1.5, DT)
+        if self.steps % PHYSICS_STEPS == 0:
+            was_on_ground = a.on_ground
+            ail, elev, rud = self.surfaces
+            a.step(PHYSICS_DT, ail, elev, rud, self.throttle_out if self.armed else 0.0, self.brake, *self.wind_vec)
+            if was_on_ground and not a.on_ground:
+                self.airborne_since = self.t
+            elif a.on_ground and not was_on_ground:
+                self._touched_down()
         if self.armed:
             self._auto_disarm()
         elif self.steps % round(PREARM_REPORT_PERIOD / DT) == 0:
@@ -421,7 +428,7 @@ class Plane(Vehicle):
 
     def _control(self) -> None:
         """50 Hz: the mode's demands, then the angle loops and the throttle."""
-        a, p = self.air, self.params
+        a, p = self.air, self.params.values
         roll, pitch, yaw = a.roll, a.pitch, a.yaw
         n, e, alt = self.est_pos()
         speed = self._speed_estimate()
@@ -498,7 +505,7 @@ class Plane(Vehicle):
             self.brake = 1.0
 
     def _pilot_throttle(self, thr_stick: float) -> float:
-        p = self.params
+        p = self.params.values
         return clamp(thr_stick, p["THR_MIN"] / 100.0 if self.flying else 0.0, p["THR_MAX"] / 100.0)
 
     def _ground_steer(self, yaw: float, yaw_stick: float) -> float:
@@ -511,7 +518,7 @@ class Plane(Vehicle):
         return clamp(self.params["STEER2SRV_P"] * wrap_pi(self.steer_heading - yaw), -1.0, 1.0)
 
     def _tecs(self, alt: float, speed: float, **kwargs) -> tuple[float, float]:
-        return self.tecs.update(self.params, CONTROL_DT, alt, -self.air.vd, speed, self.height_target,
+        return self.tecs.update(self.params.values, CONTROL_DT, alt, -self.air.vd, speed, self.height_target,
                                 self.speed_target, **kwargs)
 
     def _cruise_roll(self, n: float, e: float, roll_stick: float, roll_target: float) -> float:
@@ -527,7 +534,7 @@ class Plane(Vehicle):
             self.cruise_origin = (n, e)
         far = (self.cruise_origin[0] + CRUISE_LOCK_DISTANCE * math.cos(self.hold_course),
                self.cruise_origin[1] + CRUISE_LOCK_DISTANCE * math.sin(self.hold_course))
-        return track_roll(self.params, n, e, a.vn, a.ve, self.cruise_origin, far)
+        return track_roll(self.params.values, n, e, a.vn, a.ve, self.cruise_origin, far)
 
     def _loiter(self, n: float, e: float) -> float:
         a = self.air
@@ -538,7 +545,7 @@ class Plane(Vehicle):
                 self.loiter_reached_t = self.t
             self.loiter_turned += abs(wrap_pi(a.yaw - self.last_yaw))
         self.last_yaw = a.yaw
-        return loiter_roll(self.params, n, e, a.vn, a.ve, (tn, te), self.loiter_radius, self.loiter_direction)
+        return loiter_roll(self.params.values, n, e, a.vn, a.ve, (tn, te), self.loiter_radius, self.loiter_direction)
 
     # -- take-off --------------------------------------------------------------------------------------
     def _takeoff(self, n: float, e: float, alt: float, speed: float, target: float):  # noqa: C901
@@ -546,7 +553,7 @@ class Plane(Vehicle):
         rotate at TKOFF_ROTATE_SPD, climb wings level to TKOFF_LVL_ALT at TKOFF_LVL_PITCH, then towards the
         point TKOFF_DIST ahead at ``target`` m above the start, and loiter there. (roll, pitch, throttle)
         demands; a throttle of None leaves pitch and throttle to TECS."""
-        p = self.params
+        p = self.params.values
         a = self.air
         if self.takeoff_stage in ("ground", "climb_level"):
             sn, se, salt = self.takeoff_start
@@ -633,7 +640,7 @@ class Plane(Vehicle):
         self._start_item()
 
     def _auto(self, n: float, e: float, alt: float, speed: float):
-        p, a = self.params, self.air
+        p, a = self.params.values, self.air
         if self.mission_index >= len(self.mission):
             return self._loiter(n, e), 0.0, None
         item = self.mission[self.mission_index]
@@ -681,7 +688,7 @@ class Plane(Vehicle):
         """NAV_LAND (AP_Landing slope): down the glide slope from the previous waypoint to the land point at
         the approach airspeed; flare at LAND_FLARE_ALT (or LAND_FLARE_SEC to touch-down): throttle off, wings
         level, sink at TECS_LAND_SINK; then roll out on the brakes and disarm after LAND_DISARMDELAY."""
-        p, a = self.params, self.air
+        p, a = self.params.values, self.air
         tn, te, talt = self.nav_target
         on, oe, oalt = self.nav_origin
         land_speed = p["TECS_LAND_ARSPD"] if p["TECS_LAND_ARSPD"] > 0 else \
