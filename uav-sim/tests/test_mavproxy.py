@@ -85,3 +85,47 @@ def test_MavproxySwitchesModeSeenByDronekitAtTheSameTime(sim, tmp_path):
     finally:
         console.close()
         vehicle.close()
+
+
+def wait_altitude(vehicle, metres: float, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while (vehicle.location.global_relative_frame.alt or 0.0) < metres:
+        assert time.monotonic() < deadline, f"DroneKit sees {vehicle.location.global_relative_frame.alt} m"
+        time.sleep(0.05)
+
+
+def test_MavproxyAndDronekitFlyThePlane(sim, tmp_path):
+    """DroneKit arms the embedded ArduPlane in MANUAL, MAVProxy sends it through TAKEOFF into LOITER."""
+    from dronekit import VehicleMode, connect
+
+    p = sim("--vehicle", "plane", lockstep=False, speedup=10)
+    vehicle = connect(f"tcp:127.0.0.1:{p.port}", wait_ready=True, timeout=30)
+    console = MavproxyConsole(f"tcp:127.0.0.1:{p.port}", str(tmp_path))
+    try:
+        console.expect("online system 1")
+        deadline = time.monotonic() + 30
+        while not vehicle.is_armable:
+            assert time.monotonic() < deadline, "the plane never became armable"
+            time.sleep(0.1)
+        assert vehicle._vehicle_type == 1 and vehicle.mode.name == "MANUAL"  # MAV_TYPE_FIXED_WING
+        vehicle.armed = True
+        deadline = time.monotonic() + 10
+        while not vehicle.armed:
+            assert time.monotonic() < deadline, "DroneKit could not arm the plane"
+            time.sleep(0.05)
+        console.send("mode TAKEOFF")
+        console.expect("TAKEOFF>")
+        wait_mode(vehicle, "TAKEOFF")
+        wait_altitude(vehicle, 30.0)
+        console.send("mode LOITER")
+        console.expect("LOITER>")
+        wait_mode(vehicle, "LOITER")
+        assert vehicle.airspeed > 9.0 and vehicle.location.global_relative_frame.alt > 30.0
+        vehicle.mode = VehicleMode("RTL")
+        console.expect("RTL>")  # MAVProxy follows what DroneKit commanded
+        console.send("param show TKOFF_ALT")
+        console.expect("TKOFF_ALT")
+        assert vehicle.parameters["TKOFF_ALT"] == 50
+    finally:
+        console.close()
+        vehicle.close()
