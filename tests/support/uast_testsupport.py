@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import socket
-from typing import Iterable
+import threading
+import time
+from typing import Callable, Iterable
 
 SIM_TCP_BASE_PORT = 5760
 """TCP port of instance 0 of ArduPilot SITL and of the embedded simulator."""
@@ -50,3 +52,22 @@ def start_flight(simulator, flight_class: type[Flight] = Flight, timeout: float 
         simulator.stop()
         raise
     return flight_class(simulator, vehicle)
+
+
+def at_vehicle_time(vehicle, t: float, action: Callable[[], None]) -> threading.Thread:
+    """Run ``action`` on a thread once ``vehicle``'s time reaches ``t`` s (e.g. in the middle of a window)."""
+    def wait_then_act():
+        while vehicle.time_or_zero() < t:
+            time.sleep(0.005)
+        action()
+    thread = threading.Thread(target=wait_then_act, daemon=True)
+    thread.start()
+    return thread
+
+
+def cpu_share_while_idle(seconds: float = 2.0) -> float:
+    """Share of one core this process used while the calling thread slept ``seconds`` wall seconds: what the
+    process's other threads burn (a reader spinning on a dead socket uses all of it)."""
+    cpu, wall = time.process_time(), time.monotonic()
+    time.sleep(seconds)
+    return (time.process_time() - cpu) / (time.monotonic() - wall)

@@ -17,7 +17,7 @@ from typing import Callable
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-from uast_testsupport import Flight, first_free_instance
+from uast_testsupport import Flight, at_vehicle_time, cpu_share_while_idle, first_free_instance
 
 from uav_commands import ConnectTimeout, VehicleLost, connect
 from uav_commands.link import LINK_TIMEOUT
@@ -95,17 +95,6 @@ def test_stalled_vehicle_is_declared_lost(own_flight):
     assert 2.5 <= lost_after <= 8.0, f"declared lost {lost_after:.1f} s after the stall"
 
 
-def at_vehicle_time(vehicle, t: float, action: Callable[[], None]) -> threading.Thread:
-    """Run ``action`` on a thread once vehicle time reaches ``t`` s: in the middle of a window."""
-    def wait_then_act():
-        while vehicle.time_or_zero() < t:
-            time.sleep(0.005)
-        action()
-    thread = threading.Thread(target=wait_then_act, daemon=True)
-    thread.start()
-    return thread
-
-
 def assert_lost_at_once_and_quietly(flight, cut: Callable[[], None], capfd, reason: str) -> None:
     """Cut the link 1 vehicle s into a long window: ``execute`` raises :class:`VehicleLost` saying ``reason``
     before the HEARTBEAT timeout could have fired, the terminal gets at most a few lines, and afterwards no
@@ -118,9 +107,7 @@ def assert_lost_at_once_and_quietly(flight, cut: Callable[[], None], capfd, reas
         flight.execute("Arm", window=600.0)
     lost_after = time.monotonic() - cut_at[0]
     killer.join()
-    cpu, wall = time.process_time(), time.monotonic()
-    time.sleep(2.0)
-    cpu_share = (time.process_time() - cpu) / (time.monotonic() - wall)
+    cpu_share = cpu_share_while_idle()
     out, err = capfd.readouterr()
     lines = (out + err).splitlines()
     assert "no HEARTBEAT" not in str(lost.value)
