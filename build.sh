@@ -17,6 +17,10 @@ JAR="$ROOT/model-handler/target/model-handler.jar"
 MODELS="$ROOT/shared-models/ArduCopter"
 
 log() { printf '[build.sh] %s\n' "$*" >&2; }
+# Maven 3.8 installs jansi's console on stdout and stderr, and jansi 2 writes a reset (ESC[0m) to each when it
+# installs and uninstalls it, whatever -B and -Dstyle.color=never say; jansi.noreset (a JVM property, so in
+# MAVEN_OPTS, not -D on the mvn line) keeps the output plain.
+export MAVEN_OPTS="${MAVEN_OPTS:+$MAVEN_OPTS }-Djansi.noreset=true"
 
 python_packages() { echo "$ROOT/uav-sim" "$ROOT/uav-commands" "$ROOT/aitester"; }
 

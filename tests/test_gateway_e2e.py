@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 from py4j.java_gateway import GatewayParameters, JavaGateway
@@ -86,14 +87,15 @@ def test_serves_the_project_model(gateway):
 
 def test_serves_the_constraints_of_several_files_in_order(gateway):
     d = gateway.describe()
-    assert d["constraints_files"] == [str(CONSTRAINTS), str(FAULTS)]
+    assert [Path(f) for f in d["constraints_files"]] == [CONSTRAINTS.resolve(), FAULTS.resolve()]
     ids = [c["id"] for c in d["constraints"]]
     assert len(ids) == 51 and ids[47] == "C48_left_yaw"
     assert ids[48:] == ["F01_loiter_yaw_rate", "F02_rangefinder_altitude", "F03_battery_voltage"]
-    assert {c["file"] for c in d["constraints"][48:]} == {str(FAULTS)}
+    assert {Path(c["file"]) for c in d["constraints"][48:]} == {FAULTS.resolve()}
     report = gateway.check()
     assert report["counts"]["constraints"] == 51
-    assert report["constraints_per_file"] == {str(CONSTRAINTS): 48, str(FAULTS): 3}
+    assert {Path(f): n for f, n in report["constraints_per_file"].items()} == {CONSTRAINTS.resolve(): 48,
+                                                                              FAULTS.resolve(): 3}
     # F03: a pack with 80 % left must hold 10.5 V; the evaluation reaches the second file's constraints.
     rest = {o["key"]: 0.0 for o in d["observations"]}
     low = dict(rest, **{"Battery.level": 80.0, "Battery.voltage": 9.0})
@@ -104,7 +106,7 @@ def test_serves_the_constraints_of_several_files_in_order(gateway):
 def test_one_file_alone_holds_the_48_published_checks():
     with ModelGateway(MODEL, CONSTRAINTS, jvm_args=QUICK_START_JVM_ARGS) as gw:
         report = gw.check()
-    assert gw.constraints == (str(CONSTRAINTS),)
+    assert gw.constraints == (str(CONSTRAINTS.resolve()),)
     assert report["counts"]["constraints"] == 48 and report["errors"] == 0
 
 

@@ -67,7 +67,7 @@ def test_exported_file_flies_the_correct_events_with_the_recorded_violations(tmp
     assert (c["FAULTS"], c["WINDOW"], c["SAMPLE_PERIOD"]) == (["BATTERY_DRAIN"], 2.5, 0.5)
     assert c["MODEL_SHA256"] == hashlib.sha256(b"<uml/>").hexdigest()
     source = out.read_text()
-    assert f"MODEL = Path({str((tmp_path / 'toy.uml').resolve())!r})" in source
+    assert f"MODEL = resolve_repo_path({str((tmp_path / 'toy.uml').resolve())!r})" in source  # outside the repo
     assert "def test_replay_random_episode_0():" in source
     compile(source, str(out), "exec")
 
@@ -90,6 +90,6 @@ def test_every_constraint_file_is_named_and_checked_against_its_hash(tmp_path):
     out = export_test(_run(tmp_path, parts=2), 0, tmp_path / "t.py")
     source = out.read_text()
     files = [str((tmp_path / n).resolve()) for n in ("toy.ocl", "toy-faults.ocl")]
-    assert f"CONSTRAINTS = [Path(p) for p in {files!r}]" in source
+    assert f"CONSTRAINTS = [resolve_repo_path(p) for p in {files!r}]" in source
     assert _constants(out)["CONSTRAINTS_SHA256"] == [
         hashlib.sha256(f"-- toy part {k}\n".encode()).hexdigest() for k in range(2)]

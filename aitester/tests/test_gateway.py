@@ -7,6 +7,7 @@ import logging
 import math
 import os
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -38,8 +39,9 @@ def gateway():
 def test_describe_follows_the_interface(gateway):
     d = gateway.describe()
     assert d["model"] == "ArduCopter"
-    assert d["model_file"] == str(MODEL)
-    assert d["constraints_files"] == [str(CONSTRAINTS)]
+    # ModelGateway hands Java resolved paths: compare files, not spellings (../shared may be a symlink)
+    assert Path(d["model_file"]) == MODEL.resolve()
+    assert [Path(f) for f in d["constraints_files"]] == [CONSTRAINTS.resolve()]
     names = [s["name"] for s in d["states"]]
     assert len(names) == 17 and names[0] == "Disarmed"
     climb_left = d["states"][names.index("Climb_TurningLeft")]
@@ -53,7 +55,7 @@ def test_describe_follows_the_interface(gateway):
     assert len(d["constraints"]) == 48
     c16 = d["constraints"][15]
     assert c16["id"] == "C16" and c16["states"] == ["TakeOff"] and c16["keys"] == ["UAV.airspeed"]
-    assert c16["file"] == str(CONSTRAINTS)
+    assert Path(c16["file"]) == CONSTRAINTS.resolve()
     assert d["constraints"][0]["states"] == []
 
 

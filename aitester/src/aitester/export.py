@@ -5,9 +5,11 @@ The exported test starts the embedded simulator with the run's seed and faults, 
 ``uav_commands`` (``connect``, ``command_set``, ``StateObserver``) for the run's action window, evaluates each
 window's samples through :class:`aitester.gateway.ModelGateway` in the state the run evaluated them in, and
 asserts that every constraint recorded as violated at a step is violated again at that step. Incorrect steps
-sent nothing to the vehicle and are left out. The model and constraints files are named by absolute path and
-checked against the sha256 recorded in run.json, so that a changed model fails loudly instead of testing
-something else.
+sent nothing to the vehicle and are left out. The model and constraints files are named relative to the
+repository root (absolute only when they lie outside it) and found at run time in the checkout whose aitester
+runs the test (``aitester.config.REPO_ROOT``), so the exported file runs from any checkout; each is checked
+against the sha256 recorded in run.json, so that a changed model fails loudly instead of testing something
+else.
 
 The episode's vehicle seed is what ``UASTestEnv.reset(seed=episode seed)`` draws first from its
 ``np_random``; the episode seed is the ``seed`` column of episodes.csv.
@@ -17,7 +19,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from aitester.config import constraint_files
+from aitester.config import constraint_files, relative_to_repo
 from aitester.results import Run, StepRecord, read_run, resolve_constraint_paths, resolve_input_path
 
 __all__ = ["ExportedStep", "export_test", "exported_steps", "flight_event_of", "vehicle_seed_of"]
@@ -70,17 +72,17 @@ seed {episode_seed} -> vehicle seed {vehicle_seed}) and asserts that each step v
 it violated when it was recorded ({n_violating} of the steps violated at least one).
 """
 import hashlib
-from pathlib import Path
 
-from aitester.config import gateway_constraints
+from aitester.config import gateway_constraints, resolve_repo_path
 from aitester.gateway import ModelGateway
 from aitester.vehicle_link import free_embedded_instance
 from uav_commands import StateObserver, command_set, connect
 from uav_commands.vehicles import EmbeddedVehicle
 
-MODEL = Path({model!r})
+# relative to the root of the checkout that runs this file (absolute: outside any checkout)
+MODEL = resolve_repo_path({model!r})
 MODEL_SHA256 = {model_sha!r}
-CONSTRAINTS = [Path(p) for p in {constraints!r}]
+CONSTRAINTS = [resolve_repo_path(p) for p in {constraints!r}]
 CONSTRAINTS_SHA256 = {constraints_sha!r}
 SIM_SEED = {sim_seed!r}
 VEHICLE_SEED = {vehicle_seed!r}
@@ -151,11 +153,12 @@ def export_test(run_dir: Path | str, episode: int, out: Path | str, *, upto_step
     constraint_hashes = ([recorded.get(n) for n in names] if isinstance(recorded, dict)
                          else [recorded] * len(constraints))
     source = _TEMPLATE.format(
-        run_dir=run.run_dir.resolve(), episode=episode,
+        run_dir=relative_to_repo(run.run_dir), episode=episode,
         upto="" if upto_step is None else f" up to step {upto_step}", n=len(steps),
         sim_seed=sim_seed, faults=list(config.get("faults") or []), episode_seed=record.seed,
         vehicle_seed=vehicle_seed_of(record.seed), n_violating=sum(1 for s in steps if s[4]),
-        model=str(model.resolve()), model_sha=hashes.get("model"), constraints=[str(p.resolve()) for p in constraints],
+        model=relative_to_repo(model), model_sha=hashes.get("model"),
+        constraints=[relative_to_repo(p) for p in constraints],
         constraints_sha=constraint_hashes, window=float(config.get("window", 3.0)),
         sample_period=float(config.get("sample_period", 0.5)), steps=_literal_steps(steps), test_name=test_name,
         test_doc=f"Episode {episode} of {run.run_dir.name} violates its recorded constraints again.")
