@@ -259,7 +259,8 @@ def seed_spread_figure(curves: Sequence[SeedSpread], window: int,
                       {p: np.array([[m - lo for lo, m, _ in q], [hi - m for _, m, hi in q]]) for p, q in bars.items()})
     else:
         bar_ax.text(0.5, 0.5, "no violation", ha="center", transform=bar_ax.transAxes)
-    bar_ax.set_ylabel("unique violations: median over seeds (bar: interquartile range)")
+    bar_ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    bar_ax.set_ylabel("unique violations: median, IQR bar")
     bar_ax.set_title("Evaluation over seeds: unique violations per state")
     fig.tight_layout()
     return fig
