@@ -131,3 +131,13 @@ def test_seeds_report_draws_the_spread_of_every_seed(tmp_path):
     # Every seed evaluates the same toy flights: the unique violations per state have no spread.
     assert states == ["Hover", "Landed", "Takeoff"]
     assert bars == {"aitester-eval": [(2, 2, 2), (1, 1, 1), (2, 2, 2)], "random-eval": [(0, 0, 0), (0, 0, 0), (1, 1, 1)]}
+
+
+def test_aitester_report_takes_the_curve_window(tmp_path, capsys):
+    from aitester.cli import main
+
+    exp = experiment(tmp_path)
+    assert main(["report", str(exp), "--mar-window", "3"]) == 0
+    assert capsys.readouterr().out.strip() == str(exp / "report" / "report.md")
+    mar = section((exp / "report" / "report.md").read_text(), "## Moving average reward over training")
+    assert "| aitester-train | 4 | 3 | 3 | 3 |" in mar and "with n = 3 (the window grows" in mar
