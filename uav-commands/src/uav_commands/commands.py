@@ -176,23 +176,23 @@ class CommandSet:
         t_accepted = v.vehicle_time()
         deadline = t_accepted + (completion.timeout if completion else 0.0)
         done = False
-        taken = 0
+        taken = 0  # sample instants t_accepted + k * period passed so far
+        next_sample = t_accepted + observer.period
         while True:
             now = v.vehicle_time()
             if completion is not None and not done and completion.done():
                 done = True
                 log.debug("%s done at %.2f s: %s", event, now, completion.description)
-            next_sample = t_accepted + (taken + 1) * observer.period
             if now >= next_sample - 1e-6:
                 # the window ends on a sample, so the last sample shows the state the verb ended in
                 samples.append(observer.sample())
                 times.append(now)
                 # instants a free-running vehicle's time jumped over are skipped, never sampled twice
                 taken = max(taken + 1, math.floor((now - t_accepted) / observer.period + 1e-6))
+                next_sample = t_accepted + (taken + 1) * observer.period
                 ended = done or completion is None or now >= deadline or observer.crashed
                 if now >= t_accepted + window - 1e-6 and ended:
                     break
-                next_sample = t_accepted + (taken + 1) * observer.period
             if completion is not None and completion.refresh is not None:
                 completion.refresh()  # for the whole window: the setpoint must outlive the completion
             v.advance_to(min(now + WAIT_STEP, next_sample))
