@@ -62,15 +62,36 @@ def _hyperparameter(text: str) -> tuple[str, object]:
         return name, value
 
 
+def _speedup(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--speedup {text!r}: expected a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"--speedup {text!r}: ArduPilot SITL needs a speed-up > 0")
+    return value
+
+
+def _where(p: argparse.ArgumentParser) -> None:
+    """--connect or --sitl, and the simulator's --instance and SITL's --speedup."""
+    from uav_commands.vehicles import SITL_DEFAULT_SPEEDUP
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--connect", metavar="CONNECTION", help="DroneKit connection string of a running vehicle")
+    where.add_argument("--sitl", action="store_true", help="start ArduPilot SITL from $ARDUPILOT_SITL")
+    p.add_argument("--instance", type=int, help="embedded-simulator or SITL instance (port 5760 + 10 * N; "
+                                                "default: a free one)")
+    p.add_argument("--speedup", type=_speedup,
+                   help=f"SITL's speed-up, with --sitl only (default {SITL_DEFAULT_SPEEDUP:g}: the fastest at "
+                        f"which the flight verbs' SITL tests pass on a 2-core machine)")
+
+
 def _common(p: argparse.ArgumentParser, *, episodes: bool = True, learning: bool = True) -> None:
     model, constraints = system_files(DEFAULT_SYSTEM)
     p.add_argument("--seed", type=int, default=1, help="base seed of the run (default 1)")
     if episodes:
         p.add_argument("--episodes", type=int, help="episodes to fly")
     p.add_argument("--faults", type=_faults, help="comma-separated embedded-simulator faults, or 'none'")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--connect", metavar="CONNECTION", help="DroneKit connection string of a running vehicle")
-    where.add_argument("--sitl", action="store_true", help="start ArduPilot SITL from $ARDUPILOT_SITL")
+    _where(p)
     p.add_argument("--model", type=Path, default=model, help=f"UML model (default {model.relative_to(REPO_ROOT)})")
     shown = " ".join(str(c.relative_to(REPO_ROOT)) for c in constraints)
     p.add_argument("--constraints", type=Path, nargs="+", action="extend", metavar="OCL",
@@ -131,9 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("replay", help="re-fly one episode of a run and re-check its constraints")
     p.add_argument("run_dir", type=Path)
     p.add_argument("episode", type=int)
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--connect", metavar="CONNECTION")
-    where.add_argument("--sitl", action="store_true")
+    _where(p)
 
     p = sub.add_parser("export", help="write one episode of a run as an executable pytest file")
     p.add_argument("run_dir", type=Path)
@@ -145,8 +164,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--events", required=True,
                    help="comma-separated events of the model, flown in order (e.g. armUAV,takeoff,landUAV)")
     p.add_argument("--csv", type=Path, required=True, help="flight log to write (model-handler eval-log --log)")
-    p.add_argument("--instance", type=int, help="embedded-simulator or SITL instance (port 5760 + 10 * N; "
-                                                "default: a free one for the embedded simulator, 0 for SITL)")
     p.add_argument("--tlog", type=Path, help="also record the flight's MAVLink telemetry there, as MAVProxy does")
 
     p = sub.add_parser("eval-log", help="check a recorded flight (.tlog, DataFlash .bin or eval-log CSV) against "
@@ -174,7 +191,7 @@ def _config(args, phase: str, agent: str, episodes: int, default_dir: str) -> Ru
     faults = args.faults if args.faults is not None else ()
     return RunConfig(run_dir=args.run_dir or RUNS / default_dir, phase=phase, agent=agent, episodes=episodes,
                      seed=args.seed, model=args.model, constraints=_constraints(args), vehicle=_vehicle(args),
-                     faults=faults, window=args.window, max_episode_steps=args.max_episode_steps,
+                     instance=args.instance, speedup=args.speedup, faults=faults, window=args.window, max_episode_steps=args.max_episode_steps,
                      hyperparameters=dict(args.hp), checkpoint_every=args.checkpoint_every, resume=args.resume,
                      tensorboard=not args.no_tensorboard, progress=not args.no_progress)
 
@@ -191,6 +208,8 @@ def main(argv: list[str] | None = None) -> int:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     if getattr(args, "resume", False) and args.run_dir is None and args.command != "experiment":
         build_parser().error(f"{args.command} --resume needs --run-dir (the run to continue)")
+    if getattr(args, "speedup", None) is not None and not args.sitl:
+        build_parser().error(f"{args.command} --speedup is SITL's: it needs --sitl")
     if args.command in ("train", "random"):
         from aitester.train import train
         agent = args.agent if args.command == "train" else "random"
@@ -234,7 +253,8 @@ def main(argv: list[str] | None = None) -> int:
         print(write_report(args.run_dir, mar_window=args.mar_window))
     elif args.command == "replay":
         from aitester.replay import replay
-        result = replay(args.run_dir, args.episode, vehicle=_vehicle(args))
+        result = replay(args.run_dir, args.episode, vehicle=_vehicle(args), instance=args.instance,
+                        speedup=args.speedup)
         return 0 if result.matches else 1
     elif args.command == "fly":
         from aitester.env import UASTestEnv
@@ -245,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             build_parser().error(str(e))
         env = UASTestEnv(args.model, _constraints(args), vehicle=_vehicle(args), seed=args.seed,
                          faults=args.faults or (), window=args.window, max_episode_steps=max(1, len(events)),
-                         instance=args.instance)
+                         instance=args.instance, speedup=args.speedup)
         try:
             flight = fly_script(env, events, args.csv, seed=args.seed, tlog=args.tlog)
         except ScriptError as e:

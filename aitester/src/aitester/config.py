@@ -204,6 +204,10 @@ class RunConfig:
     """its OCL constraint files (one or several; the gateway evaluates them together)."""
     vehicle: str = "embedded"
     """``embedded``, ``sitl`` or a DroneKit connection string."""
+    instance: int | None = None
+    """embedded-simulator or SITL instance (port 5760 + 10 * instance); None picks a free one."""
+    speedup: float | None = None
+    """ArduPilot SITL's ``--speedup`` (vehicle ``sitl`` only); None: ``vehicles.SITL_DEFAULT_SPEEDUP``."""
     faults: tuple[str, ...] = ()
     """embedded-simulator faults switched on (uav-sim/README.md)."""
     window: float = 3.0
@@ -231,7 +235,8 @@ class RunConfig:
         return {"phase": self.phase, "agent": self.agent, "episodes": self.episodes, "seed": self.seed,
                 "model": relative_to_repo(self.model),
                 "constraints": [relative_to_repo(p) for p in constraint_files(self.constraints)],
-                "vehicle": self.vehicle, "faults": list(self.faults), "window": self.window,
+                "vehicle": self.vehicle, "speedup": self.speedup, "faults": list(self.faults),
+                "window": self.window,
                 "sample_period": self.sample_period, "max_episode_steps": self.max_episode_steps,
                 "history": self.history,
                 "hyperparameters": self.hyperparameters if hyperparameters is None else hyperparameters,

@@ -148,7 +148,8 @@ class UASTestEnv(gym.Env):
         starts :class:`aitester.gateway.ModelGateway` on ``model`` and ``constraints`` and closes it with the
         environment.
     :param key_ranges: ranges overriding ``config.KEY_RANGES``.
-    :param instance: embedded-simulator instance (port ``5760 + 10 * instance``); None picks a free one.
+    :param instance: embedded-simulator or SITL instance (port ``5760 + 10 * instance``); None picks a free one.
+    :param speedup: ArduPilot SITL's ``--speedup`` (vehicle ``"sitl"`` only); None for its default.
     """
 
     metadata = {"render_modes": []}
@@ -159,7 +160,7 @@ class UASTestEnv(gym.Env):
                  window: float = 3.0, sample_period: float = 0.5, max_episode_steps: int = 60,
                  observation_keys: Sequence[str] | Mapping[str, str] | str | None = None, history: int = 1,
                  gateway: Any = None, key_ranges: Mapping[str, tuple[float, float]] | None = None,
-                 instance: int | None = None):
+                 instance: int | None = None, speedup: float | None = None):
         if window <= 0 or sample_period <= 0 or sample_period > window:
             raise ValueError(f"need 0 < sample_period <= window, got sample_period={sample_period}, window={window}")
         if max_episode_steps < 1 or history < 1:
@@ -187,7 +188,7 @@ class UASTestEnv(gym.Env):
             self._build_observation(observation_keys, key_ranges)
             if isinstance(vehicle, str):
                 self._link = DroneKitLink(vehicle, seed=0 if seed is None else seed, faults=self.faults,
-                                          sample_period=self.sample_period, instance=instance)
+                                          sample_period=self.sample_period, instance=instance, speedup=speedup)
             else:
                 self._link = vehicle
             self._bind_events(model)

@@ -88,8 +88,8 @@ def run_experiment(experiment_dir: Path, *, train_episodes: int = DEFAULT_TRAIN_
     record = {"system": Path(base.model).stem, "model": relative_to_repo(base.model),
               "constraints": [relative_to_repo(c) for c in constraint_files(base.constraints)], "seed": seed,
               "faults": list(faults),
-              "vehicle": base.vehicle, "train_episodes": train_episodes, "eval_episodes": eval_episodes,
-              "phases": list(PHASES), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+              "vehicle": base.vehicle, "speedup": base.speedup, "train_episodes": train_episodes,
+              "eval_episodes": eval_episodes, "phases": list(PHASES), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "repository": str(REPO_ROOT)}
     (experiment_dir / "experiment.json").write_text(json.dumps(record, indent=2) + "\n")
     shown = {k: record[k] for k in ("system", "seed", "faults", "vehicle", "train_episodes", "eval_episodes")}

@@ -65,13 +65,15 @@ def _line(s: ReplayStep) -> str:
 
 
 def replay(run_dir: Path | str, episode: int, *, vehicle: Any = "embedded", gateway: Any = None,
-           printer: Callable[[str], None] | None = print) -> ReplayResult:
+           printer: Callable[[str], None] | None = print, instance: int | None = None,
+           speedup: float | None = None) -> ReplayResult:
     """Re-fly ``episode`` of the run through UASTestEnv with the run's seed and faults; print and return the
     per-step original vs replayed failed constraint ids.
 
     :param vehicle: ``"embedded"``, ``"sitl"``, a DroneKit connection string or a VehicleLink object.
     :param gateway: an open model gateway to use instead of starting one on the run's model and constraints.
     :param printer: where the per-step lines go (None: nowhere).
+    :param instance: simulator instance (None: a free one); ``speedup``: SITL's speed-up (None: its default).
     """
     from aitester.env import UASTestEnv
 
@@ -86,7 +88,7 @@ def replay(run_dir: Path | str, episode: int, *, vehicle: Any = "embedded", gate
                      window=float(c.get("window", 3.0)), sample_period=float(c.get("sample_period", 0.5)),
                      max_episode_steps=int(c.get("max_episode_steps", 60)),
                      observation_keys=c.get("observation_keys"), history=int(c.get("history", 1)),
-                     gateway=gateway)
+                     gateway=gateway, instance=instance, speedup=speedup)
     out: list[ReplayStep] = []
     try:
         env.reset(seed=record.seed)

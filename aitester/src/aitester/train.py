@@ -38,7 +38,8 @@ def make_env(cfg: RunConfig) -> UASTestEnv:
     """The environment of a run configuration."""
     return UASTestEnv(cfg.model, cfg.constraints, vehicle=cfg.vehicle, seed=cfg.seed, faults=cfg.faults,
                       window=cfg.window, sample_period=cfg.sample_period,
-                      max_episode_steps=cfg.max_episode_steps, history=cfg.history)
+                      max_episode_steps=cfg.max_episode_steps, history=cfg.history, instance=cfg.instance,
+                      speedup=cfg.speedup)
 
 
 def run_record(cfg: RunConfig, env: Any, hyperparameters: dict) -> dict:

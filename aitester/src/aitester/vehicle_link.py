@@ -52,8 +52,9 @@ def link_lost_errors() -> tuple[type[BaseException], ...]:
 
 
 def free_embedded_instance(limit: int = 100) -> int:
-    """The lowest embedded-simulator instance whose port is free on 127.0.0.1, so that parallel runs (and other
-    engineers' tests on a shared machine) do not collide on 5760."""
+    """The lowest simulator instance (embedded or ArduPilot SITL: both serve 5760 + 10 * instance) whose port is
+    free on 127.0.0.1, so that parallel runs (and other engineers' tests on a shared machine) do not collide on
+    5760."""
     for instance in range(limit):
         port = EMBEDDED_BASE_PORT + 10 * instance
         with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
@@ -75,25 +76,33 @@ class DroneKitLink:
     :param faults: simulator faults to switch on (``uav-sim/README.md``); only for ``"embedded"``.
     :param sample_period: vehicle seconds between two samples of the state observer (DESIGN.md, 0.5 s).
     :param instance: embedded-simulator or SITL instance; None picks a free one.
+    :param speedup: SITL's ``--speedup`` (None: ``uav_commands.vehicles.SITL_DEFAULT_SPEEDUP``); only for
+        ``"sitl"`` (the embedded simulator runs lockstep, as fast as it can).
     :param connect_timeout: wall seconds to wait for the first HEARTBEAT.
     """
 
     def __init__(self, vehicle: str = "embedded", *, seed: int = 0, faults: Sequence[str] = (),
-                 sample_period: float = 0.5, instance: int | None = None, connect_timeout: float = 60.0):
+                 sample_period: float = 0.5, instance: int | None = None, speedup: float | None = None,
+                 connect_timeout: float = 60.0):
         if faults and vehicle != "embedded":
             raise ValueError(f"faults {list(faults)} need the embedded simulator; vehicle is {vehicle!r}")
+        if speedup is not None and vehicle != "sitl":
+            raise ValueError(f"a speed-up ({speedup:g}) is for ArduPilot SITL; vehicle is {vehicle!r}")
         self.kind = vehicle if vehicle in ("embedded", "sitl") else "connection"
         self._spec = vehicle
         self._seed = seed
         self._faults = tuple(faults)
         self._period = sample_period
         self._instance = instance
+        self._speedup = speedup
         self._connect_timeout = connect_timeout
         self._simulator: Any = None
         self._vehicle: Any = None
         self._commands: Any = None
         self._observer: Any = None
         self._lost = False
+        self._fresh = False
+        """SITL booted and nothing flown since: at home, disarmed, so the next reset need not boot it again."""
         self.description = vehicle
         self._open()
 
@@ -115,7 +124,9 @@ class DroneKitLink:
             if not binary:
                 raise RuntimeError("vehicle 'sitl' needs the environment variable ARDUPILOT_SITL (path of the "
                                    "ArduCopter SITL binary)")
-            self._simulator = vehicles.SitlVehicle(binary=binary, instance=self._instance or 0)
+            instance = free_embedded_instance() if self._instance is None else self._instance
+            speedup = vehicles.SITL_DEFAULT_SPEEDUP if self._speedup is None else self._speedup
+            self._simulator = vehicles.SitlVehicle(binary=binary, instance=instance, speedup=speedup)
             self._simulator.__enter__()
             connection = self._simulator.connection_string
         else:
@@ -123,6 +134,7 @@ class DroneKitLink:
         self.description = f"{self.kind} {connection}"
         self._connect(uav_commands, connection)
         self._lost = False
+        self._fresh = self.kind == "sitl"
 
     def _connect(self, uav_commands: Any, connection: str) -> None:
         self._vehicle = uav_commands.connect(connection, timeout=self._connect_timeout)
@@ -146,8 +158,10 @@ class DroneKitLink:
             self._open()
         if self.kind == "embedded":
             self._simulator.reset(seed=seed)
-        elif self.kind == "sitl":
-            # SITL reboots its process on reset, which drops the MAVLink connection: connect again.
+        elif self.kind == "sitl" and not self._fresh:
+            # SITL reboots its process on reset, which drops the MAVLink connection: connect again. SITL is
+            # stopped (killed) first: a link closed while SITL runs can stall SITL's main loop.
+            self._simulator.stop()
             self._close_connection()
             self._simulator.reset(seed=seed)
             self._connect(uav_commands, self._simulator.connection_string)
@@ -160,6 +174,7 @@ class DroneKitLink:
             raise
 
     def execute(self, event: str, window: float) -> Any:
+        self._fresh = False
         try:
             return self._commands.execute(event, observer=self._observer, window=window)
         except link_lost_errors():

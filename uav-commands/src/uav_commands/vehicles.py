@@ -34,6 +34,9 @@ DEFAULT_HOME = (-35.363261, 149.165230, 584.0, 353.0)
 READY_LINE = re.compile(r"UAV-SIM READY (tcp:127\.0\.0\.1:\d+)")
 STOP_TIMEOUT = 10.0
 """Wall seconds a child gets to exit after SIGTERM before SIGKILL."""
+SITL_DEFAULT_SPEEDUP = 10.0
+"""SITL's ``--speedup`` unless told otherwise: the fastest at which the flight verbs' SITL tests pass on the
+2-core development machine (uav-commands/README.md, "ArduPilot SITL")."""
 BASE_PORT = 5760
 """TCP port of instance 0; instance N adds 10 * N (ArduPilot SITL and uav-sim alike)."""
 SITL_CONTROL_PORT_OFFSET = 2
@@ -52,8 +55,11 @@ SITL_CALIBRATION = {
     **{f"RC{ch}_{k}": v for ch in range(1, 9) for k, v in (("MIN", 1000), ("MAX", 2000), ("TRIM", 1500))},
     "BATT_MONITOR": 4,
 }
-SITL_COPTER_PARAMETERS = {**SITL_CALIBRATION, "FRAME_CLASS": 1, "FRAME_TYPE": 0, "FS_THR_ENABLE": 1}
-"""A '+' quad like SITL's "quad" model."""
+SITL_RANGEFINDER = {"RNGFND1_TYPE": 100, "RNGFND1_MIN_CM": 20, "RNGFND1_MAX_CM": 4000, "RNGFND1_ORIENT": 25}
+"""SITL's simulated downward rangefinder (type 100), 0.2-40 m: the RangeFinder keys exist only with one."""
+SITL_COPTER_PARAMETERS = {**SITL_CALIBRATION, **SITL_RANGEFINDER, "FRAME_CLASS": 1, "FRAME_TYPE": 0,
+                          "FS_THR_ENABLE": 1}
+"""A '+' quad like SITL's "quad" model, with a rangefinder."""
 SITL_PLANE_PARAMETERS = {**SITL_CALIBRATION, "RC3_TRIM": 1000, "SERVO3_MIN": 1000, "SERVO3_MAX": 2000}
 """SITL's "plane" model with ArduPlane's default tuning; a plane's throttle stick rests at the bottom, and its
 throttle output spans the ESC's 1000-2000 us (ArduPlane's default minimum of 1100 us is 10 % thrust in SITL,
@@ -67,15 +73,19 @@ def _format_home(home: tuple[float, float, float, float]) -> str:
     return ",".join(f"{x:g}" for x in home)
 
 
-def _stop(process: subprocess.Popen | None, what: str) -> None:
-    """SIGTERM the child's process group, SIGKILL it if it does not exit in :data:`STOP_TIMEOUT` wall s."""
+def _stop(process: subprocess.Popen | None, what: str, grace: float = STOP_TIMEOUT) -> None:
+    """SIGTERM the child's process group, SIGKILL it if it does not exit in ``grace`` wall s; SIGKILL at once
+    when ``grace`` is 0."""
     if process is None or process.poll() is not None:
         return
     try:
-        os.killpg(process.pid, signal.SIGTERM)
-        process.wait(STOP_TIMEOUT)
-    except subprocess.TimeoutExpired:
-        log.warning("%s did not exit on SIGTERM; killing it", what)
+        if grace > 0:
+            os.killpg(process.pid, signal.SIGTERM)
+            try:
+                process.wait(grace)
+                return
+            except subprocess.TimeoutExpired:
+                log.warning("%s did not exit on SIGTERM; killing it", what)
         os.killpg(process.pid, signal.SIGKILL)
         process.wait()
     except ProcessLookupError:
@@ -197,7 +207,7 @@ class SitlVehicle:
         working directory); defaults to what the model needs (:data:`SITL_MODEL_PARAMETERS`).
     """
 
-    def __init__(self, binary: str, instance: int = 0, speedup: float = 10.0,
+    def __init__(self, binary: str, instance: int = 0, speedup: float = SITL_DEFAULT_SPEEDUP,
                  home: tuple[float, float, float, float] = DEFAULT_HOME, model: str = "quad",
                  parameters: dict[str, float] | None = None):
         if not os.access(binary, os.X_OK):
@@ -255,8 +265,12 @@ class SitlVehicle:
             if self.process.poll() is not None:
                 raise VehicleLost(f"SITL exited with {self.process.returncode}:\n{self._sitl_output()}")
             try:
-                link = mavutil.mavlink_connection(self._control_address, source_system=254, autoreconnect=False)
-            except OSError:
+                # retries=0: one attempt, our own loop retries; pymavlink's retries print "Connection refused
+                # sleeping" to stdout on every boot
+                link = mavutil.mavlink_connection(self._control_address, source_system=254, autoreconnect=False,
+                                                  retries=0)
+            except OSError as e:
+                log.debug("SITL instance %d not listening yet on %s: %s", self.instance, self._control_address, e)
                 if time.monotonic() > deadline:
                     raise ConnectTimeout(f"SITL never listened on {self._control_address}:\n{self._sitl_output()}")
                 threading.Event().wait(0.2)  # link-level retry while the process binds its port
@@ -302,7 +316,10 @@ class SitlVehicle:
                                              f"(last STATUSTEXT {last_text!r})")
 
     def stop(self) -> None:
-        _stop(self.process, f"SITL instance {self.instance}")
+        """Kill SITL at once: its EEPROM is wiped at the next start anyway, and at a speed-up above 1 its main
+        loop waits for its serial queues to drain, which never happens once a client closed its link with data
+        queued: SIGTERM would wait for the kill."""
+        _stop(self.process, f"SITL instance {self.instance}", grace=0)
         self.process = None
         if self._log is not None:
             self._log.close()
