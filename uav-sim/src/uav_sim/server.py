@@ -31,6 +31,7 @@ GRANT_CHUNK = 200
 MAX_BACKLOG = 4 * 1024 * 1024  # bytes queued for a client that does not read, before it is dropped
 RTF_LOG_PERIOD = 10.0  # wall seconds between real-time-factor log lines
 MAV_CMD_USER_1 = 31010
+GCS_SYSID = 255  # ArduPilot's SYSID_MYGCS: the ground station whose HEARTBEATs the GCS failsafe watches
 
 S = mavlink
 STREAM_GROUPS = {
@@ -418,6 +419,10 @@ class Simulator:
         b = c.battery
         present = c.SENSORS
         healthy = present if c.position_ok else present & ~S.MAV_SYS_STATUS_SENSOR_GPS
+        if not c.battery_monitored:  # BATT_MONITOR 0: no battery sensor, as ArduPilot reports it
+            present &= ~S.MAV_SYS_STATUS_SENSOR_BATTERY
+            return mavlink.MAVLink_sys_status_message(present, present, healthy & present, 200, 0, -1, -1,
+                                                      0, 0, 0, 0, 0, 0)
         return mavlink.MAVLink_sys_status_message(present, present, healthy, 200, int(b.voltage * 1000),
                                                   int(b.current * 100), self._battery_level(), 0, 0, 0, 0, 0, 0)
 
@@ -427,6 +432,8 @@ class Simulator:
         return int(max(0.0, min(100.0, 100.0 * (1.0 - c.battery.consumed_ah * 1000.0 / cap)))) if cap > 0 else -1
 
     def _battery_status(self):
+        if not self.vehicle.battery_monitored:
+            return None
         b = self.vehicle.battery
         cells = [65535] * 10
         for i in range(3):
@@ -570,7 +577,8 @@ class Simulator:
                                                       msg.get_srcComponent()))
 
     def _on_heartbeat(self, link, msg) -> None:
-        pass
+        if msg.get_srcSystem() == GCS_SYSID:
+            self.vehicle.gcs_heartbeat()
 
     def _on_param_request_list(self, link, msg) -> None:
         for i in range(len(self.params)):

@@ -33,6 +33,8 @@ class Vehicle:
     GPS_FIX_AFTER = 1.0  # s of vehicle time before the GPS reports a 3D fix
     POSITION_READY_AFTER = 4.0  # s before the EKF has an absolute position
     glitch_n = 0.0  # m, north error of the position estimate (the copter's GPS_GLITCH fault)
+    gcs_seen_t: float | None = None  # vehicle s of the last HEARTBEAT from the ground station
+    battery_monitored = True  # the vehicle reports its battery (SYS_STATUS, BATTERY_STATUS)
 
     @staticmethod
     def default_params() -> ParamStore:
@@ -76,6 +78,10 @@ class Vehicle:
         a = self.air
         wn, we, _ = self.wind_vec
         return math.hypot(a.vn - wn, a.ve - we)
+
+    def gcs_heartbeat(self) -> None:
+        """A HEARTBEAT from the ground station (system 255, ArduPilot's SYSID_MYGCS) arrived now."""
+        self.gcs_seen_t = self.t
 
     def rangefinder(self) -> float | None:
         """m, the downward rangefinder's reading, or None without one."""

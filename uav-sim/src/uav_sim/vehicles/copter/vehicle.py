@@ -106,6 +106,8 @@ class Copter(Vehicle):
         self.disarm_timer = 0.0
         self.crashed = False
         self.failsafe_battery = 0  # 0 none, 1 low, 2 critical
+        self.failsafe_gcs = False
+        self.gcs_seen_t = None
         self.batt_low_since = None
         self.rc = [1500] * 8
         self.rc[2] = 1000
@@ -175,6 +177,8 @@ class Copter(Vehicle):
     def arming_failure(self, force: bool = False) -> str | None:
         """Why arming is refused now (ArduCopter's check text, without its "Arm: "/"PreArm: " prefix)."""
         p = self.params
+        if p["FRAME_CLASS"] != 1 or p["FRAME_TYPE"] != 1:
+            return "Check firmware or FRAME_CLASS"  # AP_Arming_Copter: the motors of no other frame exist here
         if self.t < ATTITUDE_READY_AFTER:
             return "EKF attitude is bad"
         if not force and p["ARMING_CHECK"] != 0:
@@ -357,6 +361,10 @@ class Copter(Vehicle):
         return None
 
     @property
+    def battery_monitored(self) -> bool:
+        return self.params["BATT_MONITOR"] != 0
+
+    @property
     def yaw_target(self) -> float:
         """rad, the heading the attitude controller holds (SET_ATTITUDE_TARGET without an attitude keeps it)."""
         return self.att.yaw_target
@@ -437,6 +445,8 @@ class Copter(Vehicle):
                          fe + k * (a.r10 * a.fx + a.r11 * a.fy + a.r12 * a.fz - fe),
                          fd + k * (world_fd + GRAVITY - fd))
         self.battery.step(battery_current(a.total_motor_output()), DT)
+        if self.gcs_seen_t is not None:
+            self._gcs_failsafe()
         if self.armed:
             self._land_detector()
             self._crash_check(roll, pitch)
@@ -751,8 +761,35 @@ class Copter(Vehicle):
         if self.disarm_timer >= delay:
             self.disarm(checks=False)
 
+    def _gcs_failsafe(self) -> None:
+        """Copter::failsafe_gcs_check: no ground-station HEARTBEAT for FS_GCS_TIMEOUT s (once one was seen)."""
+        p = self.params
+        if not p["FS_GCS_ENABLE"]:
+            self.failsafe_gcs = False
+            return
+        lost = self.t - self.gcs_seen_t > p["FS_GCS_TIMEOUT"]
+        if lost == self.failsafe_gcs:
+            return
+        self.failsafe_gcs = lost
+        if not lost:
+            self.say(SEVERITY_WARNING, "GCS Failsafe Cleared")
+            return
+        self.rc_override = [0] * 8  # RC_Channels::clear_overrides
+        if self.armed and self.land_complete:
+            self.disarm(checks=False)
+            self.say(SEVERITY_WARNING, "GCS Failsafe - Disarming")
+            return
+        self.say(SEVERITY_WARNING, "GCS Failsafe")
+        if not self.armed:
+            return
+        action = int(p["FS_GCS_ENABLE"])
+        if action in (4, 5) or not self.set_mode(RTL):  # 4 SmartRTL or land, 5 land; SmartRTL is not simulated
+            self.set_mode(LAND)
+
     def _battery_failsafe(self) -> None:
         p, b = self.params, self.battery
+        if not self.battery_monitored:
+            return
         remaining_mah = p["BATT_CAPACITY"] - b.consumed_ah * 1000.0
         low_v = p["BATT_LOW_VOLT"] > 0 and b.voltage < p["BATT_LOW_VOLT"]
         crit_v = p["BATT_CRT_VOLT"] > 0 and b.voltage < p["BATT_CRT_VOLT"]
