@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import random
 import shutil
 from pathlib import Path
 
@@ -125,12 +126,13 @@ def test_states_are_inferred_from_arming_modes_and_vertical_motion_and_unknown_o
         sample(6.0, "LAND", True, 0.0, -0.5),
         sample(6.5, "LAND", False),
         sample(0.5, "STABILIZE", False, boot=1),
+        sample(0.5, "GUIDED", True, 20.0, 1.0, boot=2),  # a log that begins in the air saw no take-off
     ]
     inferred = StateInference(states).infer(flight)
     assert [i.state for i in inferred] == [
         None, "Disarmed", "Armed", "TakeOff", None, None, "Climb_TurningLeft", "Descent_FlyingStraight",
         "Loitering_TurningRight", "Loitering_FlyingStraight", "PositionHold", None, "Landing", "Landed",
-        "Disarmed"]
+        "Disarmed", "Climb_FlyingStraight"]
     assert "armed" in inferred[0].reason
     assert "the event flown" in inferred[4].reason
     assert "AUTOTUNE is no phase" in inferred[11].reason
@@ -139,10 +141,15 @@ def test_states_are_inferred_from_arming_modes_and_vertical_motion_and_unknown_o
 
 
 def test_a_log_that_cannot_be_read_is_an_error_naming_the_file(tmp_path, capfd, states):
-    not_a_log = tmp_path / "noise.tlog"
-    not_a_log.write_bytes(os.urandom(4096))
-    with pytest.raises(FlightLogError, match=str(not_a_log)):
-        infer_log(not_a_log, states)
+    for seed in range(20):  # noise that pymavlink's .tlog index and parser each trip over in their own way
+        not_a_log = tmp_path / f"noise-{seed}.tlog"
+        not_a_log.write_bytes(random.Random(seed).randbytes(4096))
+        with pytest.raises(FlightLogError, match=str(not_a_log)):
+            infer_log(not_a_log, states)
+    not_dataflash = tmp_path / "noise.bin"
+    not_dataflash.write_bytes(random.Random(1).randbytes(4096))
+    with pytest.raises(FlightLogError, match=str(not_dataflash)):
+        infer_log(not_dataflash, states)
     (tmp_path / "flight.txt").write_text("x")
     for name in ("missing.bin", "flight.txt"):
         assert cli.main(["eval-log", "--log", str(tmp_path / name)]) == 2

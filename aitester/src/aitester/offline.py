@@ -58,7 +58,8 @@ RULES = (
     (f"armed, mode in {sorted(PHASE_OF_MODE)}", "that mode's phase (PHASE_OF_MODE) + direction"),
     (f"armed, mode in {sorted(VERTICAL_MODES)}, not yet risen since arming "
      f"(climb <= {CLIMB_RATE_MIN} m/s and altitude <= {AIRBORNE_ALTITUDE} m)", "«Armed»"),
-    ("armed, the same vertical mode since it began rising, until it first holds its altitude "
+    ("armed, the same vertical mode since it began rising from the ground (seen in the log), until it first holds "
+     "its altitude "
      f"(|climb| <= {CLIMB_RATE_MIN} m/s above {AIRBORNE_ALTITUDE} m) or the mode changes", "«TakeOff»"),
     (f"armed, vertical mode after the take-off, climb > {CLIMB_RATE_MIN} m/s", "«Climb» + direction"),
     (f"armed, vertical mode after the take-off, climb < -{CLIMB_RATE_MIN} m/s", "«Descent» + direction"),
@@ -98,20 +99,21 @@ class StateInference:
         boot = None
         for s in samples:
             if s.boot != boot:
-                boot, flown, takeoff, takeoff_mode = s.boot, False, "before", None
+                boot, flown, grounded, takeoff, takeoff_mode = s.boot, False, False, "before", None
             state, reason = None, ""
             altitude, climb = s.sample.get(ALTITUDE), s.sample.get(CLIMB)
             if s.armed is None or s.mode is None:
                 reason = "the log has not said yet whether the vehicle is armed and in which mode"
             elif not s.armed:
-                takeoff = "before"
+                takeoff, grounded = "before", True
                 if flown:
                     state, reason = self._final, self._final_why
                 else:
                     state, reason = self._disarmed, "the model has no «Disarmed» state and no single initial state"
             else:
-                if altitude is not None and altitude > AIRBORNE_ALTITUDE:
-                    flown = True
+                if altitude is not None:
+                    flown = flown or altitude > AIRBORNE_ALTITUDE
+                    grounded = grounded or altitude <= AIRBORNE_ALTITUDE
                 if s.mode in PHASE_OF_MODE:
                     takeoff = "after"
                     state, reason = self._phase(PHASE_OF_MODE[s.mode], s)
@@ -121,7 +123,8 @@ class StateInference:
                     reason = f"the sample has no {ALTITUDE if altitude is None else CLIMB}"
                 else:
                     if takeoff == "before" and (climb > CLIMB_RATE_MIN or altitude > AIRBORNE_ALTITUDE):
-                        takeoff, takeoff_mode = "running", s.mode
+                        # a log that begins in the air has not seen the take-off
+                        takeoff, takeoff_mode = ("running" if grounded else "after"), s.mode
                     if takeoff == "running" and (s.mode != takeoff_mode or (
                             abs(climb) <= CLIMB_RATE_MIN and altitude > AIRBORNE_ALTITUDE)):
                         takeoff = "after"

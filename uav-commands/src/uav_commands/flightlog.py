@@ -210,7 +210,10 @@ def _tlog_messages(path: Path) -> Iterator[tuple[str, Any, int | None]]:
     """The vehicle's messages of a .tlog, with the vehicle time each carries. Vehicle time is SYSTEM_TIME's,
     else any time_boot_ms of the vehicle's own messages (its system id is the first non-GCS HEARTBEAT's);
     HEARTBEATs of ground stations on the link are skipped, as live."""
-    connection = mavutil.mavlink_connection(str(path), robust_parsing=True)
+    try:
+        connection = mavutil.mavlink_connection(str(path), robust_parsing=True)
+    except Exception as e:  # pymavlink's .tlog index raises attribute and struct errors on a damaged file
+        raise FlightLogError(f"{path}: not a readable MAVLink telemetry log: {e}") from None
     vehicle_system = None
     try:
         while True:
