@@ -1,12 +1,14 @@
 """The report of a synthetic experiment written through RunWriter: every table row checked against hand counts."""
 from __future__ import annotations
 
+from collections import Counter
+
 import pytest
 from scipy import stats as scipy_stats
 
 from aitester import report
-from aitester.results import read_run
-from report_runs import ARM, experiment, section, write_run
+from aitester.results import EpisodeRecord, RunWriter, StepRecord, read_run
+from report_runs import ARM, MODEL_INFO, experiment, section, write_run
 
 
 def test_rq1_table_counts_violations_and_unique_violations_per_state(tmp_path):
@@ -115,3 +117,17 @@ def test_fault_discovery_median_of_an_even_count_is_the_mean_of_the_middle_two()
     assert report.fault_discovery_cell([4, 1, 3, 2], 4) == "4/4 seeds, median 2.5, range 1-4"
     assert report.fault_discovery_cell([6, 2], 3) == "2/3 seeds, median 4, range 2-6"
     assert report.fault_discovery_cell([None, None], 2) == "0/2 seeds"
+
+
+def test_a_constraint_undefined_in_every_sample_of_its_states_is_not_evaluated(tmp_path):
+    with RunWriter(tmp_path / "run", {"seed": 7, "model_info": MODEL_INFO}) as w:
+        for k, (state, event, target, undefined) in enumerate((
+                ("Idle", "arm", "Armed", [("C3",), ("C3",)]),
+                ("Armed", "takeoff", "Takeoff", [("C1", "C3"), ("C3",)]))):
+            w.write_step(StepRecord(0, k, state, k, event, True, target, 1.0, (), (), "DONE", 3.0 * (k + 1), 0.5))
+            w.write_samples(0, k, target, [{"UAV.thrust": 0.5}] * 2, [{"failed": (), "undefined": u} for u in undefined])
+        w.write_episode(EpisodeRecord(0, 2.0, 2, "truncated", ("Idle", "Armed", "Takeoff"), (), 1.0, 7))
+    run = read_run(tmp_path / "run")
+    # C1 (Takeoff) is defined in the second take-off sample; C3 (every state) in no sample; C2 (Hover) never applies.
+    assert report.coverage(run)["constraints evaluated"] == (1, 3)
+    assert report.sample_tally(run)["Takeoff"] == report.StateTally(2, Counter(), Counter(C1=1, C3=2))

@@ -7,7 +7,6 @@ from collections import Counter
 from pathlib import Path
 
 from aitester import report
-from aitester import report_graph as graphs
 from report_runs import experiment
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -22,7 +21,7 @@ def _drawn(svg: Path) -> dict[str, tuple[str, list[str]]]:
 
 def test_machine_usage_counts_visits_fired_transitions_and_violations(tmp_path):
     _, phases = report.load_phases(experiment(tmp_path))
-    usage = graphs.machine_usage({p: phases[p] for p in ("aitester-eval", "random-eval")})
+    usage = report.machine_usage({p: phases[p] for p in ("aitester-eval", "random-eval")})
     assert usage.states == ["Idle", "Armed", "Takeoff", "Hover", "Landed"]
     assert usage.initial == {"Idle"} and usage.final == {"Landed"}
     assert usage.visits["aitester-eval"] == Counter(Idle=3, Armed=3, Takeoff=3, Hover=4, Landed=1)
@@ -42,7 +41,7 @@ def test_machine_picture_has_every_fired_transition_with_its_counts(tmp_path):
     assert "![state machine, evaluation](state_machine_evaluation.svg)" in text
     drawn = _drawn(exp / "report" / "state_machine_evaluation.svg")
     _, phases = report.load_phases(exp)
-    usage = graphs.machine_usage({p: phases[p] for p in ("aitester-eval", "random-eval")})
+    usage = report.machine_usage({p: phases[p] for p in ("aitester-eval", "random-eval")})
     fired_edges = {}
     for phase, counts in usage.fired.items():
         for (source, event, target), count in counts.items():

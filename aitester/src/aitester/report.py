@@ -29,8 +29,9 @@ import json
 import math
 import re
 import statistics
+import weakref
 from collections import Counter, defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -43,8 +44,9 @@ from aitester.export import export_test
 from aitester.report_html import write_html
 from aitester.results import Run, read_run, resolve_input_path
 
-__all__ = ["PHASES", "ShortestViolation", "coverage", "fault_discovery_cell", "first_violation", "load_phases",
-           "path_edges", "seeds_spread", "shortest_violations", "violations_by_state", "write_report"]
+__all__ = ["PHASES", "ShortestViolation", "StateTally", "coverage", "fault_discovery_cell", "first_violation", "load_phases",
+           "machine_usage", "path_edges", "sample_tally", "seeds_spread", "shortest_violations", "violations_by_state",
+           "write_report"]
 
 PHASES = ("aitester-train", "aitester-eval", "random-train", "random-eval")
 ALPHA = 0.05
@@ -71,14 +73,38 @@ def load_phases(path: Path) -> tuple[dict | None, dict[str, Run]]:
 
 # --- measures ----------------------------------------------------------------------------------------------------
 
+@dataclass
+class StateTally:
+    """What the samples evaluated in one flight state said, per constraint."""
+
+    samples: int = 0
+    failed: Counter[str] = field(default_factory=Counter)
+    """constraint -> samples failing it."""
+    undefined: Counter[str] = field(default_factory=Counter)
+    """constraint -> samples in which it was undefined (a key missing)."""
+
+
+_TALLIES: weakref.WeakKeyDictionary[Run, dict[str, StateTally]] = weakref.WeakKeyDictionary()
+
+
+def sample_tally(run: Run) -> dict[str, StateTally]:
+    """State -> :class:`StateTally` of the run's samples. samples.csv is the bulk of a run and several measures
+    need it, so it is read once per :class:`Run` (a fresh ``read_run`` reads it again)."""
+    if run not in _TALLIES:
+        tally: dict[str, StateTally] = {}
+        for sample in run.iter_samples():
+            entry = tally.setdefault(sample.state, StateTally())
+            entry.samples += 1
+            entry.failed.update(sample.failed)
+            entry.undefined.update(sample.undefined)
+        _TALLIES[run] = tally
+    return _TALLIES[run]
+
+
 def violations_by_state(run: Run) -> dict[str, tuple[int, frozenset[str]]]:
     """State -> (OCL violations over all samples, distinct constraints violated)."""
-    counts: Counter[str] = Counter()
-    unique: dict[str, set[str]] = defaultdict(set)
-    for sample in run.iter_samples():
-        counts[sample.state] += len(sample.failed)
-        unique[sample.state].update(sample.failed)
-    return {state: (counts[state], frozenset(unique[state])) for state in counts if counts[state]}
+    return {state: (sum(t.failed.values()), frozenset(t.failed)) for state, t in sample_tally(run).items()
+            if t.failed}
 
 
 def path_edges(run: Run) -> list[list[Edge]]:
@@ -106,13 +132,11 @@ def coverage(run: Run) -> dict[str, tuple[int, int]] | None:
         visited.update((step.state, step.next_state))
         if step.correct:
             fired.add((step.state, step.event, step.next_state))
-    evaluated: set[str] = set()
-    violated: set[str] = set()
-    for sample in run.iter_samples():
-        violated.update(sample.failed)
-        undefined = set(sample.undefined)
-        evaluated.update(cid for cid, where in constraints.items()
-                         if (not where or sample.state in where) and cid not in undefined)
+    tally = sample_tally(run)
+    violated = {cid for t in tally.values() for cid in t.failed}
+    # Evaluated in a state: applicable there and defined in at least one of its samples.
+    evaluated = {cid for state, t in tally.items() for cid, where in constraints.items()
+                 if (not where or state in where) and t.undefined[cid] < t.samples}
     return {"states visited": (len(visited & states), len(states)),
             "transitions fired": (len(fired & transitions), len(transitions)),
             "constraints evaluated": (len(evaluated & constraints.keys()), len(constraints)),
@@ -348,6 +372,12 @@ def _picture(graph, path: Path, out: Path, alt: str) -> list[str]:
     return [f"![{alt}]({path.relative_to(out).as_posix()})", ""]
 
 
+def machine_usage(phases: dict[str, Run]) -> graphs.MachineUsage:
+    """:func:`aitester.report_graph.machine_usage` of the phases, with their samples' violations per state."""
+    return graphs.machine_usage(phases, {p: {state: t.failed for state, t in sample_tally(run).items() if t.failed}
+                                         for p, run in phases.items()})
+
+
 def _machine_section(phases: dict[str, Run], pairs: list[tuple[tuple[str, ...], str]], out: Path) -> list[str]:
     lines = ["## The state machine as flown", "",
              "Every state of the flattened state machine, darker the more often it was visited (each approach's "
@@ -360,7 +390,7 @@ def _machine_section(phases: dict[str, Run], pairs: list[tuple[tuple[str, ...], 
         if present:
             name = f"state_machine_{title.lower().replace(' ', '_')}.svg"
             lines += [f"### {title}", ""] + _picture(
-                graphs.machine_graph(graphs.machine_usage(present), f"{title}: {', '.join(present)}"), out / name,
+                graphs.machine_graph(machine_usage(present), f"{title}: {', '.join(present)}"), out / name,
                 out, f"state machine, {title.lower()}")
     return lines
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import shutil
-from collections import Counter, defaultdict
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -84,13 +84,13 @@ def _ordered_union(first: Sequence, more) -> list:
     return list(seen)
 
 
-def machine_usage(phases: Mapping[str, Run]) -> MachineUsage:
-    """From each phase's steps and samples, against the state machine of the first phase's ``model_info``."""
+def machine_usage(phases: Mapping[str, Run], violations: Mapping[str, Mapping[str, Counter[str]]]) -> MachineUsage:
+    """From each phase's steps, against the state machine of the first phase's ``model_info``; ``violations``:
+    phase -> state -> constraint -> failing samples (:func:`aitester.report.sample_tally`)."""
     first = next(iter(phases.values()), None)
     info = (first.config.get("model_info") if first else None) or {}
     visits: dict[str, Counter[str]] = {}
     fired: dict[str, Counter[Edge]] = {}
-    violations: dict[str, dict[str, Counter[str]]] = {}
     for phase, run in phases.items():
         visits[phase], fired[phase] = Counter(), Counter()
         started: set[int] = set()
@@ -101,11 +101,6 @@ def machine_usage(phases: Mapping[str, Run]) -> MachineUsage:
             if step.correct:
                 visits[phase][step.next_state] += 1
                 fired[phase][(step.state, step.event, step.next_state)] += 1
-        by_state: dict[str, Counter[str]] = defaultdict(Counter)
-        for sample in run.iter_samples():
-            if sample.failed:
-                by_state[sample.state].update(sample.failed)
-        violations[phase] = dict(by_state)
     model_states = [s["name"] for s in info.get("states", [])]
     model_transitions = [(t["source"], t["event"], t["target"]) for t in info.get("transitions", [])]
     used_states = {s for counts in visits.values() for s in counts}
@@ -114,7 +109,8 @@ def machine_usage(phases: Mapping[str, Run]) -> MachineUsage:
         _ordered_union(model_states, used_states),
         frozenset(s["name"] for s in info.get("states", []) if s.get("initial")),
         frozenset(s["name"] for s in info.get("states", []) if s.get("final")),
-        _ordered_union(model_transitions, used_transitions), visits, fired, violations)
+        _ordered_union(model_transitions, used_transitions), visits, fired,
+        {p: {state: Counter(counts) for state, counts in violations.get(p, {}).items()} for p in phases})
 
 
 def _shade(value: int, top: int) -> int:
