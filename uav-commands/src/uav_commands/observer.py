@@ -166,12 +166,17 @@ class StateObserver:
         return None
 
     def _heading_rate(self, now: float, heading: float, att: Any) -> float:
-        """deg/s of VFR_HUD.heading since the previous sample, wrapped; the first sample (no previous
-        heading) takes ATTITUDE.yawspeed instead."""
+        """deg/s, clockwise positive: how fast the heading turns. From the autopilot's own body rates (ATTITUDE)
+        turned into the earth frame, yaw' = (q sin(roll) + r cos(roll)) / cos(pitch); only without ATTITUDE from
+        VFR_HUD.heading since the previous sample, wrapped (whole degrees: differences of rounded headings
+        jump by a degree per sample), 0 for the first sample."""
         previous, self._previous_heading = self._previous_heading, (now, heading)
+        if att is not None:
+            return math.degrees((att.pitchspeed * math.sin(att.roll) + att.yawspeed * math.cos(att.roll))
+                                / math.cos(att.pitch))
         if previous is not None and now > previous[0]:
             return wrap_180(heading - previous[1]) / (now - previous[0])
-        return math.degrees(att.yawspeed) if att is not None else 0.0
+        return 0.0
 
     def _battery(self, s: dict[str, float]) -> None:
         sys_status = self.vehicle.latest("SYS_STATUS")
