@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import shutil
 
+import gymnasium as gym
+
 import numpy as np
 import pytest
 import torch
@@ -126,3 +128,66 @@ def test_a_checkpoint_ahead_of_the_results_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"resume.zip holds the training state after 6 episodes, but .* has "
                                          r"results of only 3"):
         train(run_cfg(run, 9, hyperparameters=FAST, resume=True), env=make_toy_env(max_episode_steps=20))
+
+
+class Stopped(Exception):
+    """The training process dying."""
+
+
+class StopAtReset(gym.Wrapper):
+    """Raises on the reset of episode ``episode``: the run dies between one episode and the next."""
+
+    def __init__(self, env, episode: int):
+        super().__init__(env)
+        self.stop_at = episode
+        self.resets = 0
+
+    def reset(self, **kwargs):
+        if self.resets == self.stop_at:
+            raise Stopped(f"stopped before episode {self.stop_at}")
+        self.resets += 1
+        return self.env.reset(**kwargs)
+
+
+SB3_FAST = {"learning_starts": 30, "buffer_size": 1000, "train_freq": 3, "target_update_interval": 40,
+            "exploration_fraction": 0.5}
+"""A train_freq of 3 steps puts rollout ends inside episodes, and learning starts before the stop."""
+
+
+def sb3_buffer(run_dir, name):
+    from aitester.agents import make_agent
+
+    env = make_toy_env(max_episode_steps=20)
+    agent = make_agent(name, env.observation_space, env.action_space, seed=4)
+    agent.load_checkpoint(run_dir / "checkpoints" / RESUME_CHECKPOINT)
+    return agent
+
+
+@pytest.mark.parametrize("name", ["sb3-dqn", "sb3-qrdqn"])
+def test_a_resumed_sb3_run_equals_the_uninterrupted_one(tmp_path, name):
+    uninterrupted = train(run_cfg(tmp_path / "whole", 10, agent=name, hyperparameters=SB3_FAST),
+                          env=make_toy_env(max_episode_steps=20))
+    stopped = tmp_path / "stopped"
+    with pytest.raises(Stopped):
+        train(run_cfg(stopped, 10, agent=name, hyperparameters=SB3_FAST),
+              env=StopAtReset(make_toy_env(max_episode_steps=20), 5))
+    at_stop = sb3_buffer(stopped, name)
+    assert at_stop.episode == len(read_run(stopped).episodes) - 1 == 4  # SB3 resets before the checkpoint
+    # every step of the completed episodes, including the last, which SB3 stores after the checkpoint's callback
+    assert at_stop.model.replay_buffer.pos == sum(e.length for e in read_run(stopped).episodes[:4])
+    train(run_cfg(stopped, 10, agent=name, hyperparameters=SB3_FAST, resume=True),
+          env=make_toy_env(max_episode_steps=20))
+    assert_same_run(stopped, uninterrupted)
+    whole, resumed = sb3_buffer(uninterrupted, name), sb3_buffer(stopped, name)
+    assert resumed.episode == whole.episode == 10
+    for field in ("observations", "next_observations", "actions", "rewards", "dones"):
+        np.testing.assert_array_equal(getattr(resumed.model.replay_buffer, field),
+                                      getattr(whole.model.replay_buffer, field), err_msg=field)
+    assert resumed.model.num_timesteps == whole.model.num_timesteps
+    assert_state_dicts_equal(resumed.model.policy.state_dict(), whole.model.policy.state_dict())
+
+
+def test_an_sb3_checkpoint_keeps_the_episode_count_of_an_on_policy_agent(tmp_path):
+    run = train(run_cfg(tmp_path / "run", 4, agent="sb3-recurrentppo",
+                        hyperparameters={"n_steps": 32, "batch_size": 16}), env=make_toy_env(max_episode_steps=20))
+    assert sb3_buffer(run, "sb3-recurrentppo").episode == 4
