@@ -125,7 +125,8 @@ def test_a_constraint_undefined_in_every_sample_of_its_states_is_not_evaluated(t
                 ("Idle", "arm", "Armed", [("C3",), ("C3",)]),
                 ("Armed", "takeoff", "Takeoff", [("C1", "C3"), ("C3",)]))):
             w.write_step(StepRecord(0, k, state, k, event, True, target, 1.0, (), (), "DONE", 3.0 * (k + 1), 0.5))
-            w.write_samples(0, k, target, [{"UAV.thrust": 0.5}] * 2, [{"failed": (), "undefined": u} for u in undefined])
+            w.write_samples(0, k, target, [{"UAV.thrust": 0.5}] * 2,
+                            [{"failed": (), "undefined": u} for u in undefined])
         w.write_episode(EpisodeRecord(0, 2.0, 2, "truncated", ("Idle", "Armed", "Takeoff"), (), 1.0, 7))
     run = read_run(tmp_path / "run")
     # C1 (Takeoff) is defined in the second take-off sample; C3 (every state) in no sample; C2 (Hover) never applies.

@@ -77,8 +77,8 @@ def test_every_unique_violation_has_its_path_picture(tmp_path):
         assert drawn["violation"][1][0] == f"{v.constraint} violated in {v.path[-1]}"
     c1 = _drawn(exp / "report" / "paths" / "C1.svg")
     # Episode 0, step 1: both samples of the take-off window fail C1; it reads UAV.altitude only.
-    assert c1["violation"][1][1:] == ["self.altitude <= 12", "failed in 2 of 2 samples of step 1; first failing sample:",
-                                      "UAV.altitude = 12.5"]
+    assert c1["violation"][1][1:] == [
+        "self.altitude <= 12", "failed in 2 of 2 samples of step 1; first failing sample:", "UAV.altitude = 12.5"]
     assert c1["step:2"][1] == ["2. takeoff", "failed: C1, C3"]
     c2 = _drawn(exp / "report" / "paths" / "C2.svg")
     # C2 names no keys: the failing sample is shown whole.

@@ -130,7 +130,8 @@ def test_seeds_report_draws_the_spread_of_every_seed(tmp_path):
     assert curves[1].median == [0, 0, 0, 0]
     # Every seed evaluates the same toy flights: the unique violations per state have no spread.
     assert states == ["Hover", "Landed", "Takeoff"]
-    assert bars == {"aitester-eval": [(2, 2, 2), (1, 1, 1), (2, 2, 2)], "random-eval": [(0, 0, 0), (0, 0, 0), (1, 1, 1)]}
+    assert bars == {"aitester-eval": [(2, 2, 2), (1, 1, 1), (2, 2, 2)],
+                    "random-eval": [(0, 0, 0), (0, 0, 0), (1, 1, 1)]}
 
 
 def test_aitester_report_takes_the_curve_window(tmp_path, capsys):

@@ -44,9 +44,9 @@ from aitester.export import export_test
 from aitester.report_html import write_html
 from aitester.results import Run, read_run, resolve_input_path
 
-__all__ = ["PHASES", "ShortestViolation", "StateTally", "coverage", "fault_discovery_cell", "first_violation", "load_phases",
-           "machine_usage", "path_edges", "sample_tally", "seeds_spread", "shortest_violations", "violations_by_state",
-           "write_report"]
+__all__ = ["PHASES", "ShortestViolation", "StateTally", "coverage", "fault_discovery_cell", "first_violation",
+           "load_phases", "machine_usage", "path_edges", "sample_tally", "seeds_spread", "shortest_violations",
+           "violations_by_state", "write_report"]
 
 PHASES = ("aitester-train", "aitester-eval", "random-train", "random-eval")
 ALPHA = 0.05

@@ -96,7 +96,8 @@ class _EmbedImagesExtension(Extension):
         self.directory = directory
 
     def extendMarkdown(self, md: markdown.Markdown) -> None:  # noqa: N802 (Python-Markdown's API name)
-        md.treeprocessors.register(_EmbedImages(md, self.directory), "uast_embed_images", 5)  # after "inline" (20) made the img elements
+        # Priority 5: after "inline" (20), which makes the img and a elements.
+        md.treeprocessors.register(_EmbedImages(md, self.directory), "uast_embed_images", 5)
 
 
 def write_html(report_md: Path) -> Path:
