@@ -13,7 +13,6 @@ left_processes=<n> left_ports=<n>``.
 from __future__ import annotations
 
 import argparse
-import os
 import socket
 import sys
 import tempfile
