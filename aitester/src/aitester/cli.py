@@ -191,7 +191,8 @@ def _config(args, phase: str, agent: str, episodes: int, default_dir: str) -> Ru
     faults = args.faults if args.faults is not None else ()
     return RunConfig(run_dir=args.run_dir or RUNS / default_dir, phase=phase, agent=agent, episodes=episodes,
                      seed=args.seed, model=args.model, constraints=_constraints(args), vehicle=_vehicle(args),
-                     instance=args.instance, speedup=args.speedup, faults=faults, window=args.window, max_episode_steps=args.max_episode_steps,
+                     instance=args.instance, speedup=args.speedup, faults=faults, window=args.window,
+                     max_episode_steps=args.max_episode_steps,
                      hyperparameters=dict(args.hp), checkpoint_every=args.checkpoint_every, resume=args.resume,
                      tensorboard=not args.no_tensorboard, progress=not args.no_progress)
 
