@@ -7,7 +7,7 @@ import pytest
 
 from aitester.fly import ScriptError, fly_script, parse_events, write_log
 from aitester.results import read_run
-from aitester_fakes import ALT, make_toy_env
+from aitester_fakes import ALT, FakeVehicle, make_toy_env
 
 
 def _rows(path):
@@ -66,6 +66,28 @@ def test_an_event_the_machine_does_not_allow_names_its_position_state_and_the_al
     finally:
         env.close()
     assert not (tmp_path / "x.csv").exists()
+
+
+class NoClimbVehicle(FakeVehicle):
+    """A vehicle of another airframe: it flies every flight event of the toy model but IncreaseAltitude."""
+
+    events = FakeVehicle.events - {"IncreaseAltitude"}
+
+
+def test_events_the_vehicle_does_not_fly_are_masked_and_refused_by_name(tmp_path):
+    with pytest.raises(ValueError, match=r"climb \[.IncreaseAltitude.\]"):
+        make_toy_env(vehicle=NoClimbVehicle()).close()
+    env = make_toy_env(vehicle=NoClimbVehicle(), unflown_events="mask")
+    try:
+        assert env.unflown_events == ("climb",)
+        assert not any(env.action_mask(state)[env.event_names.index("climb")] for state in env.state_names)
+        with pytest.raises(ScriptError, match="the vehicle does not fly climb"):
+            fly_script(env, ["arm", "takeoff", "climb"], tmp_path / "x.csv", seed=1, printer=None)
+        assert env._link.executed == []
+        flight = fly_script(env, ["arm", "takeoff", "land", "disarm"], tmp_path / "y.csv", seed=1, printer=None)
+        assert flight.ended == "goal"
+    finally:
+        env.close()
 
 
 def test_a_missing_key_is_an_empty_cell_and_a_comma_in_a_state_is_refused(tmp_path):

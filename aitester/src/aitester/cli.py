@@ -30,16 +30,35 @@ RUNS = REPO_ROOT / "runs"
 
 
 def _faults(text: str) -> tuple[str, ...]:
+    """Fault names of any embedded vehicle (``_airframe_faults`` checks them against the one flown)."""
     if text.strip().lower() in ("", "none"):
         return ()
-    from uav_sim.vehicles import fault_param
+    from uav_sim.vehicles import VEHICLE_CLASSES
     names = tuple(n.strip().upper() for n in text.split(",") if n.strip())
     for n in names:
-        try:
-            fault_param(n)
-        except ValueError as e:
-            raise argparse.ArgumentTypeError(str(e)) from None
+        errors = _fault_errors(n, VEHICLE_CLASSES)
+        if len(errors) == len(VEHICLE_CLASSES):
+            raise argparse.ArgumentTypeError("; ".join(f"{v}: {e}" for v, e in errors.items()))
     return names
+
+
+def _fault_errors(name: str, airframes) -> dict[str, str]:
+    from uav_sim.vehicles import fault_param
+    errors = {}
+    for airframe in airframes:
+        try:
+            fault_param(name, airframe)
+        except ValueError as e:
+            errors[airframe] = str(e)
+    return errors
+
+
+def _airframe_faults(faults: tuple[str, ...], airframe: str) -> tuple[str, ...]:
+    for name in faults:
+        error = _fault_errors(name, (airframe,)).get(airframe)
+        if error:
+            build_parser().error(f"--faults: {error} (of the {airframe})")
+    return faults
 
 
 def _seeds(text: str) -> tuple[int, ...]:
@@ -165,6 +184,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated events of the model, flown in order (e.g. armUAV,takeoff,landUAV)")
     p.add_argument("--csv", type=Path, required=True, help="flight log to write (model-handler eval-log --log)")
     p.add_argument("--tlog", type=Path, help="also record the flight's MAVLink telemetry there, as MAVProxy does")
+    p.add_argument("--vehicle", choices=("copter", "plane"), default="copter",
+                   help="ArduCopter or ArduPlane (embedded or --sitl); model events the vehicle does not fly are "
+                        "never allowed (default copter)")
 
     p = sub.add_parser("eval-log", help="check a recorded flight (.tlog, DataFlash .bin or eval-log CSV) against "
                                         "the constraints, its states inferred from the log")
@@ -188,7 +210,7 @@ def _constraints(args) -> tuple[Path, ...]:
 
 
 def _config(args, phase: str, agent: str, episodes: int, default_dir: str) -> RunConfig:
-    faults = args.faults if args.faults is not None else ()
+    faults = _airframe_faults(args.faults, "copter") if args.faults is not None else ()
     return RunConfig(run_dir=args.run_dir or RUNS / default_dir, phase=phase, agent=agent, episodes=episodes,
                      seed=args.seed, model=args.model, constraints=_constraints(args), vehicle=_vehicle(args),
                      instance=args.instance, speedup=args.speedup, faults=faults, window=args.window,
@@ -265,8 +287,9 @@ def main(argv: list[str] | None = None) -> int:
         except ScriptError as e:
             build_parser().error(str(e))
         env = UASTestEnv(args.model, _constraints(args), vehicle=_vehicle(args), seed=args.seed,
-                         faults=args.faults or (), window=args.window, max_episode_steps=max(1, len(events)),
-                         instance=args.instance, speedup=args.speedup)
+                         faults=_airframe_faults(args.faults or (), args.vehicle), window=args.window,
+                         max_episode_steps=max(1, len(events)), instance=args.instance, speedup=args.speedup,
+                         airframe=args.vehicle, unflown_events="mask")
         try:
             flight = fly_script(env, events, args.csv, seed=args.seed, tlog=args.tlog)
         except ScriptError as e:

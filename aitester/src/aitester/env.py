@@ -150,6 +150,9 @@ class UASTestEnv(gym.Env):
     :param key_ranges: ranges overriding ``config.KEY_RANGES``.
     :param instance: embedded-simulator or SITL instance (port ``5760 + 10 * instance``); None picks a free one.
     :param speedup: ArduPilot SITL's ``--speedup`` (vehicle ``"sitl"`` only); None for its default.
+    :param airframe: ``"copter"`` (ArduCopter, default) or ``"plane"`` (ArduPlane), of the vehicle started here.
+    :param unflown_events: ``"error"`` (default): every model event must be a flight event the vehicle flies;
+        ``"mask"``: events it does not fly are never allowed (a model of one airframe flown on another).
     """
 
     metadata = {"render_modes": []}
@@ -160,7 +163,11 @@ class UASTestEnv(gym.Env):
                  window: float = 3.0, sample_period: float = 0.5, max_episode_steps: int = 60,
                  observation_keys: Sequence[str] | Mapping[str, str] | str | None = None, history: int = 1,
                  gateway: Any = None, key_ranges: Mapping[str, tuple[float, float]] | None = None,
-                 instance: int | None = None, speedup: float | None = None):
+                 instance: int | None = None, speedup: float | None = None, airframe: str = "copter",
+                 unflown_events: str = "error"):
+        if unflown_events not in ("error", "mask"):
+            raise ValueError(f"unflown_events must be 'error' or 'mask', got {unflown_events!r}")
+        self._unflown_policy = unflown_events
         if window <= 0 or sample_period <= 0 or sample_period > window:
             raise ValueError(f"need 0 < sample_period <= window, got sample_period={sample_period}, window={window}")
         if max_episode_steps < 1 or history < 1:
@@ -188,7 +195,8 @@ class UASTestEnv(gym.Env):
             self._build_observation(observation_keys, key_ranges)
             if isinstance(vehicle, str):
                 self._link = DroneKitLink(vehicle, seed=0 if seed is None else seed, faults=self.faults,
-                                          sample_period=self.sample_period, instance=instance, speedup=speedup)
+                                          sample_period=self.sample_period, instance=instance, speedup=speedup,
+                                          airframe=airframe)
             else:
                 self._link = vehicle
             self._bind_events(model)
@@ -277,10 +285,18 @@ class UASTestEnv(gym.Env):
                 unbound.append(f"{name} {stereotypes}")
             else:
                 self._flight_event[name] = chosen
-        if unbound:
+        self.unflown_events = tuple(name for name in self._event_stereotypes if name not in self._flight_event)
+        """Model events the vehicle does not fly (with ``unflown_events="mask"``; never allowed)."""
+        if unbound and self._unflown_policy == "error":
             raise ValueError(f"{model or self.model_info.get('model_file', '?')}: events with no flight-event "
                              f"stereotype that {self._link.description} implements: {', '.join(unbound)} "
                              f"(it implements {sorted(implemented)})")
+        for name in self.unflown_events:
+            column = self.event_names.index(name)
+            for mask in self._masks.values():
+                mask[column] = 0
+        if unbound:
+            log.warning("%s does not fly %s: never allowed", self._link.description, ", ".join(unbound))
 
     # -- observation ----------------------------------------------------------------------------------------
 

@@ -68,6 +68,10 @@ def _check_script(env: UASTestEnv, events: Sequence[str]) -> None:
         what = "is not an event" if len(unknown) == 1 else "are not events"
         raise ScriptError(f"--events: {', '.join(unknown)} {what} of the model; its events are "
                           f"{', '.join(sorted(env.event_names))}")
+    unflown = [e for e in events if e in env.unflown_events]
+    if unflown:
+        raise ScriptError(f"--events: the vehicle does not fly {', '.join(unflown)} (no flight event of theirs "
+                          f"is one of its verbs)")
 
 
 def fly_script(env: UASTestEnv, events: Sequence[str], out: Path | str, *, seed: int,

@@ -66,6 +66,10 @@ def free_embedded_instance(limit: int = 100) -> int:
     raise RuntimeError(f"no free embedded-simulator port among {limit} instances from {EMBEDDED_BASE_PORT}")
 
 
+SITL_BINARIES = {"copter": ("ARDUPILOT_SITL", "quad"), "plane": ("ARDUPILOT_SITL_PLANE", "plane")}
+"""airframe -> the environment variable naming its SITL binary, and SITL's --model."""
+
+
 class DroneKitLink:
     """A vehicle flown through ``uav_commands``: ``"embedded"`` starts the embedded simulator (and restarts it
     after a lost link), ``"sitl"`` starts ArduPilot SITL from ``$ARDUPILOT_SITL``, anything else is a DroneKit
@@ -79,11 +83,15 @@ class DroneKitLink:
     :param speedup: SITL's ``--speedup`` (None: ``uav_commands.vehicles.SITL_DEFAULT_SPEEDUP``); only for
         ``"sitl"`` (the embedded simulator runs lockstep, as fast as it can).
     :param connect_timeout: wall seconds to wait for the first HEARTBEAT.
+    :param airframe: ``"copter"`` (ArduCopter) or ``"plane"`` (ArduPlane): the embedded simulator's
+        ``--vehicle``, or for ``"sitl"`` the binary (``$ARDUPILOT_SITL`` or ``$ARDUPILOT_SITL_PLANE``) and model.
     """
 
     def __init__(self, vehicle: str = "embedded", *, seed: int = 0, faults: Sequence[str] = (),
                  sample_period: float = 0.5, instance: int | None = None, speedup: float | None = None,
-                 connect_timeout: float = 60.0):
+                 connect_timeout: float = 60.0, airframe: str = "copter"):
+        if airframe not in SITL_BINARIES:
+            raise ValueError(f"airframe must be one of {sorted(SITL_BINARIES)}, got {airframe!r}")
         if faults and vehicle != "embedded":
             raise ValueError(f"faults {list(faults)} need the embedded simulator; vehicle is {vehicle!r}")
         if speedup is not None and vehicle != "sitl":
@@ -96,6 +104,7 @@ class DroneKitLink:
         self._instance = instance
         self._speedup = speedup
         self._connect_timeout = connect_timeout
+        self._airframe = airframe
         self._simulator: Any = None
         self._vehicle: Any = None
         self._commands: Any = None
@@ -116,17 +125,19 @@ class DroneKitLink:
 
         if self.kind == "embedded":
             instance = free_embedded_instance() if self._instance is None else self._instance
-            self._simulator = vehicles.EmbeddedVehicle(instance=instance, seed=self._seed, faults=self._faults)
+            self._simulator = vehicles.EmbeddedVehicle(instance=instance, seed=self._seed, faults=self._faults,
+                                                       vehicle=self._airframe)
             self._simulator.__enter__()
             connection = self._simulator.connection_string
         elif self.kind == "sitl":
-            binary = os.environ.get("ARDUPILOT_SITL")
+            variable, model = SITL_BINARIES[self._airframe]
+            binary = os.environ.get(variable)
             if not binary:
-                raise RuntimeError("vehicle 'sitl' needs the environment variable ARDUPILOT_SITL (path of the "
-                                   "ArduCopter SITL binary)")
+                raise RuntimeError(f"vehicle 'sitl' needs the environment variable {variable} (path of the "
+                                   f"{'ArduCopter' if model == 'quad' else 'ArduPlane'} SITL binary)")
             instance = free_embedded_instance() if self._instance is None else self._instance
             speedup = vehicles.SITL_DEFAULT_SPEEDUP if self._speedup is None else self._speedup
-            self._simulator = vehicles.SitlVehicle(binary=binary, instance=instance, speedup=speedup)
+            self._simulator = vehicles.SitlVehicle(binary=binary, instance=instance, speedup=speedup, model=model)
             self._simulator.__enter__()
             connection = self._simulator.connection_string
         else:
@@ -165,6 +176,7 @@ class DroneKitLink:
             self._close_connection()
             self._simulator.reset(seed=seed)
             self._connect(uav_commands, self._simulator.connection_string)
+            self._fresh = True
         elif self._vehicle.armed:
             raise RuntimeError(f"vehicle at {self._spec} is armed: land and disarm it before a new episode")
         try:
