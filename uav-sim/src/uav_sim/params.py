@@ -38,6 +38,12 @@ SIMULATION_DEFS = [
 ]
 
 
+def vehicle_params(defs: list[ParamDef], faults) -> ParamStore:
+    """A vehicle's table at its defaults: its own parameters, the simulation's, then one switch per fault."""
+    return ParamStore(defs + SIMULATION_DEFS
+                      + [ParamDef(f.param, 0, INT8, f"fault {f.name}: {f.summary}") for f in faults])
+
+
 class UnknownParameter(KeyError):
     pass
 

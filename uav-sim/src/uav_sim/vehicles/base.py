@@ -7,11 +7,13 @@ broadcasts what it says (``texts``). A vehicle class names its firmware, MAV_TYP
 from __future__ import annotations
 
 import math
+import random
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from uav_sim.maths import clamp
 from uav_sim.params import ParamStore
-from uav_sim.world import Home, lat_lon_of, ne_of
+from uav_sim.world import Home, Wind, lat_lon_of, ne_of
 
 SEVERITY_INFO = mavlink.MAV_SEVERITY_INFO
 SEVERITY_NOTICE = mavlink.MAV_SEVERITY_NOTICE
@@ -20,6 +22,15 @@ SEVERITY_CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
 SEVERITY_EMERGENCY = mavlink.MAV_SEVERITY_EMERGENCY
 FORCE_ARM_MAGIC = 2989.0  # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips the arming checks
 FORCE_DISARM_MAGIC = 21196.0  # param2 that disarms in flight
+RC_CHANNELS = 8
+
+
+def rc_stick(pwm: float, dead_zone: float = 20.0) -> float:
+    """-1..1 from a 1000..2000 PWM stick, with a dead zone around 1500."""
+    v = pwm - 1500.0
+    if abs(v) <= dead_zone:
+        return 0.0
+    return clamp((v - math.copysign(dead_zone, v)) / (500.0 - dead_zone), -1.0, 1.0)
 
 
 class Vehicle:
@@ -39,6 +50,28 @@ class Vehicle:
     @staticmethod
     def default_params() -> ParamStore:
         raise NotImplementedError
+
+    def __init__(self, home: Home, params: ParamStore | None) -> None:
+        self.params = params or self.default_params()
+        self.home0 = home
+        self.texts: list[tuple[int, str]] = []  # STATUSTEXT (severity, text) for the server to send
+        self.mission: list = []  # uploaded items, kept across reboots
+
+    def _reboot_world(self) -> None:
+        """What every reboot restarts: the RNG from SIM_SEED, the wind, home, time zero, the transmitter with
+        its sticks centred and its throttle at the bottom, no overrides, no ground station seen."""
+        self.rng = random.Random(int(self.params["SIM_SEED"]))
+        self.wind = Wind(self.rng)
+        self.home = Home(self.home0.lat, self.home0.lon, self.home0.alt, self.home0.heading)
+        self.t = 0.0
+        self.steps = 0
+        self.rc = [1500] * RC_CHANNELS
+        self.rc[2] = 1000
+        self.rc_override = [0] * RC_CHANNELS
+        self.rc_override_t = [0.0] * RC_CHANNELS
+        self.wind_vec = (0.0, 0.0, 0.0)
+        self.home_sent = False
+        self.gcs_seen_t = None
 
     def say(self, severity: int, text: str) -> None:
         self.texts.append((severity, text))

@@ -15,7 +15,7 @@ FAULTS = (
     Fault("RNGFND_STUCK", "SIM_FLT_RF_STUCK", "the rangefinder keeps reporting the distance it read when enabled"),
     Fault("RNGFND_LIE", "SIM_FLT_RF_LIE", "the rangefinder reports half the true distance plus 3 m"),
     Fault("BATT_CLIFF", "SIM_FLT_BATCLIFF", "the pack holds 15% of BATT_CAPACITY: voltage collapses at a high level"),
-    Fault("GPS_GLITCH", "SIM_FLT_GPS_GLT", "every 20 s the position estimate jumps 25 m north for 5 s"),
+    Fault("GPS_GLITCH", "SIM_FLT_GPS_GLT", "from 10 s after boot, every 20 s the position estimate jumps 25 m north for 5 s"),
     Fault("MOTOR_WEAK", "SIM_FLT_MOT_WEAK", "motor 1 gives 55% of its thrust"),
     Fault("GUST", "SIM_FLT_GUST", "gusts of 10-14 m/s from random directions, every 4-8 s"),
 )

@@ -5,7 +5,7 @@ tester never sets a value that silently does nothing. MAVLink limits names to 16
 """
 from __future__ import annotations
 
-from uav_sim.params import INT8, INT16, INT32, REAL32, SIMULATION_DEFS, ParamDef, ParamStore
+from uav_sim.params import INT8, INT16, INT32, REAL32, ParamDef, ParamStore, vehicle_params
 from uav_sim.vehicles.copter.faults import FAULTS
 
 COPTER_DEFS = [
@@ -98,6 +98,4 @@ COPTER_DEFS = [
 
 
 def copter_params() -> ParamStore:
-    """The copter's parameter table at its defaults: its own, the simulation's, then one switch per fault."""
-    return ParamStore(COPTER_DEFS + SIMULATION_DEFS
-                      + [ParamDef(f.param, 0, INT8, f"fault {f.name}: {f.summary}") for f in FAULTS])
+    return vehicle_params(COPTER_DEFS, FAULTS)

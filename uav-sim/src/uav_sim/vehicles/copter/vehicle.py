@@ -6,18 +6,18 @@ current vehicle time and return ArduPilot's answer; STATUSTEXT lines go to ``sel
 from __future__ import annotations
 
 import math
-import random
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.vehicles.base import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle
+from uav_sim.vehicles.base import (SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle,
+                                   rc_stick)
 from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
 from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
 from uav_sim.vehicles.copter.params import copter_params
 from uav_sim.vehicles.copter.physics import CURRENT_AVIONICS, Airframe, battery_current
-from uav_sim.world import DT, GRAVITY, Battery, Home, Wind
+from uav_sim.world import DT, GRAVITY, Battery, Home
 
 S = mavlink
 PREARM_REPORT_PERIOD = 30.0  # s between "PreArm:" reports while disarmed and not armable (PREARM_DISPLAY_PERIOD)
@@ -56,14 +56,6 @@ SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | 
 ACCEPTED, FAILED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED
 
 
-def rc_stick(pwm: float, dead_zone: float = 20.0) -> float:
-    """-1..1 from a 1000..2000 PWM stick, with a dead zone around 1500."""
-    v = pwm - 1500.0
-    if abs(v) <= dead_zone:
-        return 0.0
-    return clamp((v - math.copysign(dead_zone, v)) / (500.0 - dead_zone), -1.0, 1.0)
-
-
 class Copter(Vehicle):
     FIRMWARE = "ArduCopter"
     VERSION = (4, 5, 6)
@@ -76,25 +68,18 @@ class Copter(Vehicle):
     default_params = staticmethod(copter_params)
 
     def __init__(self, home: Home, params: ParamStore | None = None) -> None:
-        self.params = params or copter_params()
-        self.home0 = home
+        super().__init__(home, params)
         self.gains = Gains()
         self.att = AttitudeController(self.gains)
         self.pos = PositionController(self.gains)
         self.air = Airframe()
         self.battery = Battery(CURRENT_AVIONICS)
-        self.texts: list[tuple[int, str]] = []
-        self.mission: list = []  # uploaded items (stored, not flown), kept across reboots
         self.reboot()
 
     # ---------------------------------------------------------------------------------------------------
     def reboot(self) -> None:
         """Vehicle back at home, disarmed, time zero, RNG from SIM_SEED (parameters kept)."""
-        self.rng = random.Random(int(self.params["SIM_SEED"]))
-        self.wind = Wind(self.rng)
-        self.home = Home(self.home0.lat, self.home0.lon, self.home0.alt, self.home0.heading)
-        self.t = 0.0
-        self.steps = 0
+        self._reboot_world()
         self.air.reset(math.radians(self.home.heading))
         self.att.reset(math.radians(self.home.heading))
         self.battery.reset(self.params["SIM_BATT_CAP_AH"], self.params["SIM_BATT_VOLTAGE"])
@@ -136,8 +121,6 @@ class Copter(Vehicle):
         self.throttle_out = 0.0
         self.acc_up = 0.0
         self.accel_ef = (0.0, 0.0, 0.0)  # m/s/s NED, 1 Hz low-passed acceleration less gravity (land_accel_ef_filter)
-        self.wind_vec = (0.0, 0.0, 0.0)
-        self.home_sent = False
         self.on_params_changed()
 
     def on_params_changed(self) -> None:
@@ -458,10 +441,12 @@ class Copter(Vehicle):
                 self.say(SEVERITY_CRITICAL, "PreArm: " + failure)
 
     def _update_glitch(self) -> None:
-        if not self.fault["GPS_GLITCH"] or self.t < 20.0:
+        # The first glitch 10 s after boot, while a flight is still taking off: later glitches the position
+        # controller flies back from at up to LOIT_SPEED, which the hold states' groundspeed bounds allow.
+        if not self.fault["GPS_GLITCH"] or self.t < 10.0:
             self.glitch_n = 0.0
             return
-        phase = self.t % 20.0
+        phase = (self.t - 10.0) % 20.0
         self.glitch_n = 25.0 * min(1.0, phase / 0.5) if phase < 5.0 else 0.0
 
     def _throttle_stick(self) -> float:

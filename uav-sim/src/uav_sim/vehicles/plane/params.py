@@ -6,7 +6,7 @@ ARSPD_FBW_MAX to AIRSPEED_CRUISE, AIRSPEED_MIN and AIRSPEED_MAX; like 4.5 the si
 """
 from __future__ import annotations
 
-from uav_sim.params import INT8, INT16, INT32, REAL32, SIMULATION_DEFS, ParamDef, ParamStore
+from uav_sim.params import INT8, INT16, INT32, REAL32, ParamDef, ParamStore, vehicle_params
 from uav_sim.vehicles.plane.faults import FAULTS
 
 PLANE_DEFS = [
@@ -73,6 +73,4 @@ PLANE_DEFS = [
 
 
 def plane_params() -> ParamStore:
-    """The plane's parameter table at its defaults: its own, the simulation's, then one switch per fault."""
-    return ParamStore(PLANE_DEFS + SIMULATION_DEFS
-                      + [ParamDef(f.param, 0, INT8, f"fault {f.name}: {f.summary}") for f in FAULTS])
+    return vehicle_params(PLANE_DEFS, FAULTS)

@@ -8,19 +8,19 @@ return ArduPlane 4.5's answer; STATUSTEXT lines go to ``self.texts`` for the lin
 from __future__ import annotations
 
 import math
-import random
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.vehicles.base import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle
+from uav_sim.vehicles.base import (SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle,
+                                   rc_stick)
 from uav_sim.vehicles.plane.control import (CONTROL_STEPS, Tecs, aileron_for, elevator_for, loiter_roll,
                                             track_roll)
 from uav_sim.vehicles.plane.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
 from uav_sim.vehicles.plane.params import plane_params
 from uav_sim.vehicles.plane.physics import Airframe
-from uav_sim.world import DT, Battery, Home, Wind
+from uav_sim.world import DT, Battery, Home
 
 S = mavlink
 CONTROL_DT = CONTROL_STEPS * DT
@@ -64,14 +64,6 @@ ABSOLUTE_FRAMES = {S.MAV_FRAME_GLOBAL, S.MAV_FRAME_GLOBAL_INT}
 ROTATE = "rotate"  # pitch demand of the take-off run at rotation speed: full up elevator
 
 
-def stick(pwm: float) -> float:
-    """-1..1 from a 1000..2000 PWM stick, with a dead zone around 1500."""
-    v = pwm - 1500.0
-    if abs(v) <= STICK_DEAD_ZONE:
-        return 0.0
-    return clamp((v - math.copysign(STICK_DEAD_ZONE, v)) / (500.0 - STICK_DEAD_ZONE), -1.0, 1.0)
-
-
 class Plane(Vehicle):
     FIRMWARE = "ArduPlane"
     VERSION = (4, 5, 7)
@@ -84,37 +76,24 @@ class Plane(Vehicle):
     default_params = staticmethod(plane_params)
 
     def __init__(self, home: Home, params: ParamStore | None = None) -> None:
-        self.params = params or plane_params()
-        self.home0 = home
+        super().__init__(home, params)
         self.air = Airframe()
         self.battery = Battery(CURRENT_AVIONICS)
         self.tecs = Tecs()
-        self.texts: list[tuple[int, str]] = []
-        self.mission: list = []  # uploaded items, kept across reboots
         self.reboot()
 
     def reboot(self) -> None:
         """Aircraft back at home, disarmed, time zero, RNG from SIM_SEED (parameters and mission kept)."""
-        self.rng = random.Random(int(self.params["SIM_SEED"]))
-        self.wind = Wind(self.rng)
-        self.home = Home(self.home0.lat, self.home0.lon, self.home0.alt, self.home0.heading)
-        self.t = 0.0
-        self.steps = 0
+        self._reboot_world()
         self.air.reset(math.radians(self.home.heading))
         self.battery.reset(self.params["SIM_BATT_CAP_AH"], self.params["SIM_BATT_VOLTAGE"])
         self.tecs.reset(0.0, 0.0, 0.0)
         self.armed = False
         self.mode = MANUAL
         self.crashed = False
-        self.rc = [1500] * 8
-        self.rc[2] = 1000  # a plane's throttle stick rests at the bottom
-        self.rc_override = [0] * 8
-        self.rc_override_t = [0.0] * 8
         self.surfaces = (0.0, 0.0, 0.0)  # aileron, elevator, rudder -1..1
         self.throttle_out = 0.0
         self.brake = 1.0
-        self.wind_vec = (0.0, 0.0, 0.0)
-        self.home_sent = False
         self.airborne_since: float | None = None
         self.pitot_frozen: float | None = None
         self.nav_target = (0.0, 0.0, 0.0)  # n, e, altitude above home of the current loiter or waypoint
@@ -433,7 +412,7 @@ class Plane(Vehicle):
         n, e, alt = self.est_pos()
         speed = self._speed_estimate()
         thr_stick = clamp((self.rc_in(3) - 1000.0) / 1000.0, 0.0, 1.0)
-        roll_stick, pitch_stick, yaw_stick = stick(self.rc_in(1)), stick(self.rc_in(2)), stick(self.rc_in(4))
+        roll_stick, pitch_stick, yaw_stick = (rc_stick(self.rc_in(ch), STICK_DEAD_ZONE) for ch in (1, 2, 4))
         roll_limit = math.radians(p["LIM_ROLL_CD"] * 0.01)
         rudder = yaw_stick
         self.brake = 0.0
