@@ -11,8 +11,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.vehicles.base import (SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle,
-                                   rc_stick)
+from uav_sim.vehicles.base import (COMMON_SENSORS, SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO,
+                                   SEVERITY_WARNING, Vehicle, rc_stick)
 from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
 from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
 from uav_sim.vehicles.copter.params import copter_params
@@ -47,12 +47,7 @@ GUIDED_FLAG_MODES = {AUTO, RTL, LOITER, GUIDED, CIRCLE, POSHOLD, BRAKE}  # HEART
 MANUAL_THROTTLE = {STABILIZE, DRIFT}
 ARMABLE = {STABILIZE, ALT_HOLD, GUIDED, LOITER, DRIFT, POSHOLD}
 ALLOWS_FLIP = {STABILIZE, ALT_HOLD}
-SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
-           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_GPS
-           | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-           | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-           | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-           | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_AHRS)
+SENSORS = COMMON_SENSORS | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION  # the rangefinder
 ACCEPTED, FAILED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED
 
 

@@ -13,8 +13,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.vehicles.base import (SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle,
-                                   rc_stick)
+from uav_sim.vehicles.base import (COMMON_SENSORS, SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO,
+                                   SEVERITY_WARNING, Vehicle, rc_stick)
 from uav_sim.vehicles.plane.control import (CONTROL_STEPS, Tecs, aileron_for, elevator_for, loiter_roll,
                                             track_roll)
 from uav_sim.vehicles.plane.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
@@ -30,13 +30,7 @@ MANUAL, CIRCLE, STABILIZE, FBWA, FBWB, CRUISE, AUTO, RTL, LOITER, TAKEOFF, GUIDE
 MODE_NAMES = {MANUAL: "MANUAL", CIRCLE: "CIRCLE", STABILIZE: "STABILIZE", FBWA: "FBWA", FBWB: "FBWB",
               CRUISE: "CRUISE", AUTO: "AUTO", RTL: "RTL", LOITER: "LOITER", TAKEOFF: "TAKEOFF", GUIDED: "GUIDED"}
 GUIDED_FLAG_MODES = {AUTO, RTL, LOITER, GUIDED, CIRCLE, TAKEOFF}  # GCS_MAVLINK_Plane::base_mode()
-SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
-           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
-           | S.MAV_SYS_STATUS_SENSOR_GPS | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-           | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION
-           | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-           | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
-           | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_AHRS)
+SENSORS = COMMON_SENSORS | S.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE | S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
 ACCEPTED, FAILED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED
 CURRENT_AVIONICS = 0.5  # A drawn always
 CURRENT_FULL_THROTTLE = 30.0  # A drawn by the motor at full throttle (electrical power ~ throttle^1.5)
