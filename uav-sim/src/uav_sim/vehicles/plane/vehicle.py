@@ -631,8 +631,9 @@ class Plane(Vehicle):
             dist = math.hypot(tn - n, te - e)
             leg_n, leg_e = tn - on, te - oe
             passed = leg_n * (n - tn) + leg_e * (e - te) > 0.0  # past the finish line through the waypoint
-            if dist <= p["WP_RADIUS"] or passed:
-                self.say(SEVERITY_INFO, f"Reached waypoint #{self.mission_index + 1} dist {dist:.0f}m")
+            if dist <= p["WP_RADIUS"] or passed:  # Plane::verify_nav_wp's two ways of reaching a waypoint
+                verb = "Reached" if dist <= p["WP_RADIUS"] else "Passed"
+                self.say(SEVERITY_INFO, f"{verb} waypoint #{self.mission_index + 1} dist {dist:.0f}m")
                 self._next_item()
                 return self._auto(n, e, alt, speed)
             self.height_target = talt
