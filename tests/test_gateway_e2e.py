@@ -79,10 +79,14 @@ def test_serves_the_project_model(gateway):
     assert any(s["final"] for s in d["states"])
     assert len(d["events"]) == 23
     assert gateway.check()["errors"] == 0
-    keys = {o["key"] for o in d["observations"]}
-    rest = {k: 0.0 for k in keys}
+    # every key 0: no position fix (latitude = longitude = 0) and an empty battery; nothing is left undefined
+    rest = {o["key"]: 0.0 for o in d["observations"]}
     result = gateway.evaluate("Disarmed", rest)
-    assert set(result.failed) | set(result.undefined) <= {c["id"] for c in d["constraints"]}
+    assert (result.failed, result.undefined) == (("C05_position_valid", "C07_battery_level_min"), ())
+    fixed = dict(rest, **{"Location.latitude": 45.0, "Location.longitude": 7.6, "Battery.level": 80.0,
+                          "Battery.voltage": 12.0})
+    assert gateway.evaluate("Disarmed", fixed).failed == ()
+    assert gateway.evaluate("TakeOff", dict(fixed, **{"UAV.groundspeed": 3.5})).failed == ("C17_takeoff_groundspeed",)
 
 
 def test_serves_the_constraints_of_several_files_in_order(gateway):
@@ -165,3 +169,30 @@ def test_a_closed_gateway_refuses_calls():
     gw.close()
     with pytest.raises(GatewayError, match="the gateway is closed"):
         gw.describe()
+
+
+def test_a_gateway_killed_during_a_call_repeats_that_call_on_a_new_one(caplog):
+    """The JVM dies while a batch is being evaluated: the client restarts it and repeats the call, which gives
+    what the call gives on a live gateway. The warning names the call, so a kill that came too late (the call
+    already answered) fails the test rather than passing it."""
+    import signal
+    import threading
+
+    with ModelGateway(MODEL, CONSTRAINTS, jvm_args=QUICK_START_JVM_ARGS) as gw:
+        keys = [o["key"] for o in gw.describe()["observations"]]
+        # one request (under the request limit) that keeps the JVM busy for seconds; JSON encoding is a small
+        # part of it, so half-way through the call the JVM is evaluating
+        samples = [{k: float((i * 7 + j) % 40) for j, k in enumerate(keys)} for i in range(8000)]
+        started = time.monotonic()
+        expected = gw.evaluate_batch("Climb_TurningLeft", samples)
+        duration = time.monotonic() - started
+        assert any(r.failed for r in expected) and any(not r.failed for r in expected)
+        first = gw.pid
+        killer = threading.Timer(duration / 2, os.kill, (first, signal.SIGKILL))
+        with caplog.at_level("WARNING", logger="aitester.gateway"):
+            killer.start()
+            again = gw.evaluate_batch("Climb_TurningLeft", samples)
+        killer.join()
+        assert [(r.failed, r.undefined) for r in again] == [(r.failed, r.undefined) for r in expected]
+        assert gw.restarts == 1 and gw.pid != first
+        assert any("during evaluate" in r.getMessage() for r in caplog.records), caplog.text
