@@ -90,17 +90,17 @@ def test_resolve_and_check(gateway):
 def test_bad_input_raises_the_java_message_and_the_gateway_stays_up(gateway):
     with pytest.raises(GatewayError) as e:
         gateway.evaluate("Hovering", NOMINAL)
-    assert str(e.value) == "<request:0:0>: unknown state Hovering [Hovering]"
+    assert str(e.value) == "<request>: unknown state Hovering [Hovering]"
     with pytest.raises(GatewayError) as e:
         gateway.evaluate("TakeOff", {"UAV.airspeed": math.nan, "UAV.thrust": math.inf})
-    assert sorted(e.value.diagnostics) == ["<sample:0:0>: sample value is not a finite number: Infinity [UAV.thrust]",
-                                           "<sample:0:0>: sample value is not a finite number: NaN [UAV.airspeed]"]
+    assert sorted(e.value.diagnostics) == ["<sample>: sample value is not a finite number: Infinity [UAV.thrust]",
+                                           "<sample>: sample value is not a finite number: NaN [UAV.airspeed]"]
     with pytest.raises(GatewayError) as e:
         gateway.resolve("Disarmed", "takeoff", NOMINAL)
-    assert str(e.value) == "<request:0:0>: no transition on takeoff from Disarmed [takeoff]"
+    assert str(e.value) == "<request>: no transition on takeoff from Disarmed [takeoff]"
     with pytest.raises(GatewayError) as e:
         gateway.evaluate_batch("TakeOff", [NOMINAL] * 2 + [{f"K.k{i}": 1.0 for i in range(5000)}])
-    assert str(e.value) == "<samples[2]:0:0>: oversized sample: 5000 keys, at most 4096 [samples[2]]"
+    assert str(e.value) == "<samples[2]>: oversized sample: 5000 keys, at most 4096 [samples[2]]"
     assert gateway.evaluate("TakeOff", NOMINAL).failed == ()
 
 

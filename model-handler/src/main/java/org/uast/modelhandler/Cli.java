@@ -2,122 +2,189 @@ package org.uast.modelhandler;
 
 import java.io.IOException;
 import java.io.PrintStream;
-import java.nio.file.Files;
+import java.io.PrintWriter;
+import java.nio.charset.StandardCharsets;
 import java.nio.file.Path;
 import java.util.ArrayList;
-import java.util.HashMap;
-import java.util.LinkedHashMap;
 import java.util.List;
-import java.util.Map;
-import java.util.TreeMap;
+import java.util.concurrent.Callable;
 
-import com.fasterxml.jackson.databind.node.ArrayNode;
 import com.fasterxml.jackson.databind.node.ObjectNode;
+import org.jspecify.annotations.Nullable;
+import picocli.CommandLine;
+import picocli.CommandLine.Command;
+import picocli.CommandLine.Mixin;
+import picocli.CommandLine.Option;
 
 /**
- * {@code java -jar model-handler.jar serve|check|eval-log --model M.uml --constraints C.ocl [--constraints D.ocl] [...]}.
- * {@code --constraints} may be repeated: the invariants of every file are read in order, ids unique across them.
- *
- * <ul>
- * <li>{@code check [--json]}: counts, the flattened machine and the lint findings; exit 1 on any error.</li>
- * <li>{@code eval-log --log F.csv [--json]}: evaluates a CSV of samples (column {@code state}, flight-data keys,
- *     optional {@code time}; an empty cell is a missing key) and prints violations per state.</li>
- * <li>{@code serve}: the py4j gateway (see {@link Gateway#serve}).</li>
- * <li>{@code bench --samples N [--rebuild]}: (for bench/ocl_eval.py) evaluation throughput inside the JVM.</li>
- * </ul>
+ * {@code java -jar model-handler.jar check|eval-log|serve|bench --model M.uml --constraints C.ocl [...]} (picocli;
+ * {@code --help} on the jar or on any command prints its usage). {@code --constraints} may be repeated: the
+ * invariants of every file are read in order, ids unique across them. Bad input is reported as
+ * {@code <file:line:col>: message [element]} on stderr with exit code 1; a bad command line prints the usage
+ * with exit code 2.
  */
-public final class Cli {
-    private Cli() {
-    }
+@Command(name = "model-handler.jar", mixinStandardHelpOptions = true, version = "model-handler 0.1.0",
+        description = "Loads a Papyrus UML model and OCL constraints, flattens the state machine and evaluates the"
+                + " constraints with Eclipse OCL.",
+        subcommands = {Cli.Check.class, Cli.EvalLogCommand.class, Cli.Serve.class, Cli.BenchCommand.class,
+                CommandLine.HelpCommand.class})
+public final class Cli implements Runnable {
+    @CommandLine.Spec
+    CommandLine.Model.CommandSpec spec;
+    private PrintStream out = System.out;
+    private PrintStream err = System.err;
 
-    static final String USAGE = "usage: java -jar model-handler.jar serve|check|eval-log|bench --model M.uml"
-            + " --constraints C.ocl [--constraints D.ocl ...] [--log F.csv] [--json]";
+    @Override
+    public void run() {
+        throw new CommandLine.ParameterException(spec.commandLine(), "a command is required: check, eval-log, serve or bench");
+    }
 
     public static void main(String[] args) {
-        int code;
-        try {
-            code = run(args, System.out, System.err);
-        } catch (IOException e) {
-            System.err.println("error: " + e.getMessage());
-            code = 1;
-        }
-        if (code != Integer.MIN_VALUE) {
-            System.exit(code);
-        }
+        System.exit(run(args, System.out, System.err));
     }
 
-    static int run(String[] args, PrintStream out, PrintStream err) throws IOException {
-        if (args.length == 0 || !List.of("check", "eval-log", "serve", "bench").contains(args[0])) {
-            err.println((args.length == 0 ? "" : "unknown command " + args[0] + "\n") + USAGE);
-            return 2;
-        }
-        Map<String, String> opts = new HashMap<>();
-        List<Path> constraints = new ArrayList<>();
-        for (int i = 1; i < args.length; i++) {
-            String a = args[i];
-            if (!a.startsWith("--")) {
-                err.println("unexpected argument " + a + "\n" + USAGE);
-                return 2;
+    static int run(String[] args, PrintStream out, PrintStream err) {
+        Cli root = new Cli();
+        root.out = out;
+        root.err = err;
+        CommandLine cli = new CommandLine(root);
+        cli.setOut(new PrintWriter(out, true, StandardCharsets.UTF_8));
+        cli.setErr(new PrintWriter(err, true, StandardCharsets.UTF_8));
+        cli.setExecutionExceptionHandler((e, commandLine, parsed) -> {
+            PrintWriter w = commandLine.getErr();
+            if (e instanceof ModelException m) {
+                m.diagnostics().forEach(w::println);
+            } else {
+                // A bug of ours: said in words, never as an exception class name.
+                w.println("internal error of the model handler (please report it): "
+                        + (e.getMessage() == null ? "no detail" : e.getMessage()));
             }
-            boolean flag = a.equals("--json") || a.equals("--rebuild");
-            if (!flag && i + 1 >= args.length) {
-                err.println("option " + a + " needs a value\n" + USAGE);
-                return 2;
-            }
-            String value = flag ? "true" : args[++i];
-            if (a.equals("--constraints")) {
-                constraints.add(Path.of(value));
-            } else if (opts.put(a.substring(2), value) != null) {
-                err.println("option " + a + " given twice\n" + USAGE);
-                return 2;
-            }
-        }
-        if (!opts.containsKey("model") || constraints.isEmpty()) {
-            err.println("--model and --constraints are required\n" + USAGE);
-            return 2;
-        }
-        Path model = Path.of(opts.get("model"));
-        boolean json = opts.containsKey("json");
-        String command = args[0];
-        if (command.equals("check")) {
-            return check(model, constraints, json, out);
-        }
-        ModelHandler handler;
-        try {
-            handler = ModelHandler.open(model, constraints);
-        } catch (ModelException e) {
-            e.diagnostics().forEach(err::println);
+            w.flush();
             return 1;
+        });
+        int code = cli.execute(args);
+        out.flush();
+        err.flush();
+        return code;
+    }
+
+    /** The system under test every command reads: model, constraints, and keys mapped by hand. */
+    static final class SystemOptions {
+        @Option(names = "--model", required = true, paramLabel = "M.uml", description = "the Papyrus UML model")
+        Path model;
+
+        @Option(names = "--constraints", required = true, paramLabel = "C.ocl",
+                description = "an OCL constraint file; repeat for several (ids unique across them)")
+        List<Path> constraints = new ArrayList<>();
+
+        @Option(names = "--map", paramLabel = "KEY=Class.attribute",
+                description = "fill Class.attribute with flight-data key KEY, for a model that does not apply the UAS"
+                        + " structural profile; repeatable")
+        List<String> maps = new ArrayList<>();
+
+        @Option(names = "--mapping", paramLabel = "FILE", description = "a file of KEY=Class.attribute lines (# comments)")
+        @Nullable Path mappingFile;
+
+        KeyMapping mapping() {
+            return KeyMapping.parse(maps, mappingFile);
         }
-        switch (command) {
-            case "eval-log" -> {
-                if (!opts.containsKey("log")) {
-                    err.println("eval-log needs --log F.csv");
-                    return 2;
-                }
-                try {
-                    return evalLog(handler, Path.of(opts.get("log")), json, out);
-                } catch (ModelException e) {
-                    e.diagnostics().forEach(err::println);
-                    return 1;
-                }
-            }
-            case "serve" -> {
-                return Gateway.serve(handler, System.in);
-            }
-            case "bench" -> {
-                return Bench.run(handler, constraints, Integer.parseInt(opts.getOrDefault("samples", "20000")),
-                        opts.containsKey("rebuild"), Long.parseLong(opts.getOrDefault("seed", "1")), out);
-            }
-            default -> throw new IllegalStateException("unhandled command " + command);
+
+        ModelHandler open() {
+            return ModelHandler.open(model, constraints, mapping());
         }
     }
 
-    static int check(Path model, List<Path> constraints, boolean json, PrintStream out) {
+    @Command(name = "check", mixinStandardHelpOptions = true,
+            description = "Print the model's counts, its flattened machine and every finding; exit 1 on an error.")
+    static final class Check implements Callable<Integer> {
+        @Mixin
+        SystemOptions system;
+
+        @Option(names = "--json", description = "the counts, findings and machine as JSON")
+        boolean json;
+
+        @CommandLine.ParentCommand
+        Cli cli;
+
+        @Override
+        public Integer call() {
+            return check(system, json, cli.out);
+        }
+    }
+
+    @Command(name = "eval-log", mixinStandardHelpOptions = true,
+            description = "Evaluate a CSV of samples (a state column, flight-data key columns, an optional time"
+                    + " column; RFC 4180) and print, per state, the samples seen and how often each constraint failed"
+                    + " or was undefined.")
+    static final class EvalLogCommand implements Callable<Integer> {
+        @Mixin
+        SystemOptions system;
+
+        @Option(names = "--log", required = true, paramLabel = "F.csv", description = "the samples")
+        Path log;
+
+        @Option(names = "--json", description = "the per-state table as JSON")
+        boolean json;
+
+        @Option(names = "--per-sample", paramLabel = "FILE",
+                description = "also write every sample's verdicts to FILE: JSON if it ends in .json, else CSV")
+        @Nullable Path perSample;
+
+        @CommandLine.ParentCommand
+        Cli cli;
+
+        @Override
+        public Integer call() {
+            return EvalLog.run(system.open(), log, json, perSample, cli.out, d -> cli.err.println("warning " + d));
+        }
+    }
+
+    @Command(name = "serve", mixinStandardHelpOptions = true,
+            description = "Serve the model over py4j on 127.0.0.1 (a free port; the token is read from UAST_GATEWAY_TOKEN),"
+                    + " print 'UAST-GATEWAY READY port=N', exit on stdin EOF or when the parent exits.")
+    static final class Serve implements Callable<Integer> {
+        @Mixin
+        SystemOptions system;
+
+        @CommandLine.ParentCommand
+        Cli cli;
+
+        @Override
+        public Integer call() throws IOException {
+            ModelHandler handler = system.open();
+            handler.model().unmappedAttributes().forEach(d -> cli.err.println("warning " + d));
+            return Gateway.serve(handler, System.in);
+        }
+    }
+
+    @Command(name = "bench", mixinStandardHelpOptions = true, description = "Evaluation throughput inside the JVM (for bench/ocl_eval.py).")
+    static final class BenchCommand implements Callable<Integer> {
+        @Mixin
+        SystemOptions system;
+
+        @Option(names = "--samples", defaultValue = "20000", description = "samples to evaluate (default ${DEFAULT-VALUE})")
+        int samples;
+
+        @Option(names = "--rebuild", description = "also time rebuilding the instance model per sample")
+        boolean rebuild;
+
+        @Option(names = "--seed", defaultValue = "1", description = "seed of the random samples (default ${DEFAULT-VALUE})")
+        long seed;
+
+        @CommandLine.ParentCommand
+        Cli cli;
+
+        @Override
+        public Integer call() {
+            return Bench.run(system.open(), system.constraints, samples, rebuild, seed, cli.out);
+        }
+    }
+
+    static int check(SystemOptions system, boolean json, PrintStream out) {
         ModelHandler handler = null;
         List<Diagnostic> findings;
         try {
-            handler = ModelHandler.open(model, constraints);
+            handler = system.open();
             findings = handler.lint();
         } catch (ModelException e) {
             findings = e.diagnostics();
@@ -126,13 +193,13 @@ public final class Cli {
         if (json) {
             ObjectNode root = ModelHandler.checkJson(handler, findings);
             if (handler != null) {
-                root.set("machine", ModelHandler.JSON.valueToTree(readTree(handler.describe())));
+                root.set("machine", readTree(handler.describe()));
             }
             out.println(root.toPrettyString());
             return failed ? 1 : 0;
         }
         if (handler != null) {
-            out.println("model " + model);
+            out.println("model " + system.model);
             ModelHandler.counts(handler).forEach((k, v) -> out.println(String.format("  %-22s %d", k, v)));
             ModelHandler.constraintsPerFile(handler).forEach((f, n) -> out.println(String.format("    %4d in %s", n, f)));
             out.println("flattened machine (initial " + handler.flat().initial() + "):");
@@ -154,120 +221,7 @@ public final class Cli {
         try {
             return ModelHandler.JSON.readTree(json);
         } catch (IOException e) {
-            throw new IllegalStateException(e);
+            throw new IllegalStateException("describe() wrote unreadable JSON: " + e.getMessage(), e);
         }
-    }
-
-    /** Per state: samples seen and, per constraint, how many failed and how many were undefined. */
-    static int evalLog(ModelHandler handler, Path log, boolean json, PrintStream out) throws IOException {
-        List<String> lines = Files.readAllLines(log);
-        String file = log.toString();
-        if (lines.isEmpty()) {
-            throw new ModelException(Diagnostic.error(file, 1, 1, "empty CSV: expected a header with a state column", file));
-        }
-        String[] header = lines.get(0).split(",", -1);
-        int stateCol = -1;
-        for (int i = 0; i < header.length; i++) {
-            header[i] = header[i].strip();
-            if (header[i].equals("state")) {
-                stateCol = i;
-            }
-        }
-        if (stateCol < 0) {
-            throw new ModelException(Diagnostic.error(file, 1, 1, "the CSV header has no state column", "state"));
-        }
-        Map<String, int[]> samples = new LinkedHashMap<>();
-        Map<String, Map<String, int[]>> counts = new LinkedHashMap<>();
-        for (int n = 1; n < lines.size(); n++) {
-            String line = lines.get(n);
-            if (line.isBlank()) {
-                continue;
-            }
-            String[] cells = line.split(",", -1);
-            if (cells.length != header.length) {
-                throw new ModelException(Diagnostic.error(file, n + 1, 1, "row has " + cells.length + " cells, the header "
-                        + header.length, "row " + n));
-            }
-            Map<String, Double> sample = new HashMap<>();
-            for (int i = 0; i < cells.length; i++) {
-                String cell = cells[i].strip();
-                if (i == stateCol || header[i].equals("time") || cell.isEmpty()) {
-                    continue;
-                }
-                try {
-                    sample.put(header[i], Double.parseDouble(cell));
-                } catch (NumberFormatException e) {
-                    throw new ModelException(Diagnostic.error(file, n + 1, column(line, i), "not a number: " + cell, header[i]));
-                }
-            }
-            String state = cells[stateCol].strip();
-            ConstraintEvaluator.Result r;
-            try {
-                r = handler.evaluator().evaluate(state, sample);
-            } catch (ModelException e) {
-                Diagnostic d = e.diagnostics().get(0);
-                throw new ModelException(Diagnostic.error(file, n + 1, 1, d.message(), d.element()));
-            }
-            samples.computeIfAbsent(state, k -> new int[1])[0]++;
-            Map<String, int[]> perState = counts.computeIfAbsent(state, k -> new TreeMap<>(Cli::byConstraintOrder));
-            r.failed().forEach(id -> perState.computeIfAbsent(id, k -> new int[2])[0]++);
-            r.undefined().forEach(id -> perState.computeIfAbsent(id, k -> new int[2])[1]++);
-        }
-        if (json) {
-            ArrayNode rows = ModelHandler.JSON.createArrayNode();
-            for (var e : samples.entrySet()) {
-                ObjectNode row = rows.addObject();
-                row.put("state", e.getKey());
-                row.put("samples", e.getValue()[0]);
-                ObjectNode failed = row.putObject("failed");
-                ObjectNode undefined = row.putObject("undefined");
-                counts.get(e.getKey()).forEach((id, c) -> {
-                    if (c[0] > 0) {
-                        failed.put(id, c[0]);
-                    }
-                    if (c[1] > 0) {
-                        undefined.put(id, c[1]);
-                    }
-                });
-            }
-            out.println(rows.toPrettyString());
-            return 0;
-        }
-        out.println(String.format("%-30s %8s  %s", "state", "samples", "violated constraints (samples) / undefined"));
-        for (var e : samples.entrySet()) {
-            List<String> failed = new ArrayList<>();
-            List<String> undefined = new ArrayList<>();
-            counts.get(e.getKey()).forEach((id, c) -> {
-                if (c[0] > 0) {
-                    failed.add(id + "(" + c[0] + ")");
-                }
-                if (c[1] > 0) {
-                    undefined.add(id + "(" + c[1] + ")");
-                }
-            });
-            out.println(String.format("%-30s %8d  %s%s", e.getKey(), e.getValue()[0], failed.isEmpty() ? "-" : String.join(" ", failed),
-                    undefined.isEmpty() ? "" : " / undefined " + String.join(" ", undefined)));
-        }
-        return 0;
-    }
-
-    /** C2 before C10: ids compare by their prefix, then numerically. */
-    private static int byConstraintOrder(String a, String b) {
-        String pa = a.replaceAll("\\d+$", "");
-        String pb = b.replaceAll("\\d+$", "");
-        if (pa.equals(pb) && !pa.equals(a) && !pb.equals(b)) {
-            return Long.compare(Long.parseLong(a.substring(pa.length())), Long.parseLong(b.substring(pb.length())));
-        }
-        return a.compareTo(b);
-    }
-
-    private static int column(String line, int cell) {
-        int col = 1;
-        for (int i = 0, c = 0; i < line.length() && c < cell; i++, col++) {
-            if (line.charAt(i) == ',') {
-                c++;
-            }
-        }
-        return col;
     }
 }

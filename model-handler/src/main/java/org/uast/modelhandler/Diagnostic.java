@@ -2,7 +2,7 @@ package org.uast.modelhandler;
 
 /**
  * One problem found in a model, a constraint file or a request, printed like jsoup's {@code ParseError}:
- * {@code <file:line:col>: message [element]}.
+ * {@code <file:line:col>: message [element]} ({@code <file>: ...} when the position is unknown).
  *
  * @param severity whether the problem stops the model from being used
  * @param file     the file the problem is in (as given by the user), or a request name such as {@code sample}
@@ -28,8 +28,13 @@ public record Diagnostic(Severity severity, String file, int line, int column, S
         return severity == Severity.ERROR;
     }
 
+    /** {@code file:line:col}; an unknown column or line is left out, never printed as 0. */
+    public String position() {
+        return file + (line > 0 ? ":" + line + (column > 0 ? ":" + column : "") : "");
+    }
+
     @Override
     public String toString() {
-        return "<" + file + ":" + line + ":" + column + ">: " + message + " [" + element + "]";
+        return "<" + position() + ">: " + message + " [" + element + "]";
     }
 }

@@ -14,9 +14,10 @@ import org.jspecify.annotations.Nullable;
 /**
  * A loaded system-under-test model: its domain classes with their observed properties, its flight state machine
  * and events, and the problems met while loading (errors make it unusable, warnings are modelling smells).
+ * {@code mapped} are the keys a {@link KeyMapping} maps by hand, beside those the stereotypes map.
  */
 public record DomainModel(String modelFile, Package root, List<DomainClass> classes, StateMachine machine,
-        List<EventInfo> events, List<Diagnostic> problems, ModelSet modelSet) {
+        List<EventInfo> events, List<Diagnostic> problems, ModelSet modelSet, List<Observation> mapped) {
 
     /** A class of the domain model with the stereotypes applied to it and every property OCL can navigate. */
     public record DomainClass(String name, Class type, List<Stereotype> stereotypes, List<Property> ownedProperties,
@@ -76,16 +77,67 @@ public record DomainModel(String modelFile, Package root, List<DomainClass> clas
         return classes.stream().filter(c -> c.name().equals(className)).findFirst();
     }
 
-    /** Every flight-data key the model can take, each mapped to the slot it fills. */
+    /** Every flight-data key the model can take, each mapped to the slot it fills: by stereotype, then by hand. */
     public List<Observation> observations() {
         List<Observation> out = new java.util.ArrayList<>();
         for (DomainClass c : classes) {
-            for (Property p : c.allProperties()) {
-                if (p.getAssociation() != null || !(p.getType() instanceof org.eclipse.uml2.uml.PrimitiveType
-                        || p.getType() instanceof org.eclipse.uml2.uml.DataType)) {
-                    continue;
-                }
+            for (Property p : observable(c)) {
                 keyOf(c, p).ifPresent(k -> out.add(new Observation(k, c, p, typeName(p))));
+            }
+        }
+        out.addAll(mapped);
+        return out;
+    }
+
+    /** The attributes of a class a flight-data value can fill: data-typed, not association ends. */
+    static List<Property> observable(DomainClass c) {
+        return c.allProperties().stream().filter(p -> p.getAssociation() == null && (p.getType() instanceof org.eclipse.uml2.uml.PrimitiveType
+                || p.getType() instanceof org.eclipse.uml2.uml.DataType)).toList();
+    }
+
+    /**
+     * This model with the keys of {@code mapping} mapped onto the attributes it names; an unknown class or
+     * attribute is an error naming the mapping entry.
+     */
+    public DomainModel withMapping(KeyMapping mapping) {
+        List<Observation> out = new java.util.ArrayList<>();
+        List<Diagnostic> problems = new java.util.ArrayList<>();
+        for (KeyMapping.Entry e : mapping.entries()) {
+            Optional<DomainClass> c = domainClass(e.className());
+            Optional<Property> p = c.flatMap(dc -> observable(dc).stream().filter(a -> e.attribute().equals(a.getName())).findFirst());
+            if (c.isEmpty()) {
+                problems.add(Diagnostic.error(e.file(), e.line(), e.column(), "unknown class " + e.className() + " in the mapping of "
+                        + e.key() + ": the model's classes are " + classes.stream().map(DomainClass::name).toList(), e.key()));
+            } else if (p.isEmpty()) {
+                problems.add(Diagnostic.error(e.file(), e.line(), e.column(), "class " + e.className() + " has no data attribute "
+                        + e.attribute() + " for " + e.key() + ": it has " + observable(c.get()).stream().map(Property::getName).toList(), e.key()));
+            } else {
+                out.add(new Observation(e.key(), c.get(), p.get(), typeName(p.get())));
+            }
+        }
+        if (!problems.isEmpty()) {
+            throw new ModelException(problems);
+        }
+        return new DomainModel(modelFile, root, classes, machine, events, problems(), modelSet, List.copyOf(out));
+    }
+
+    /**
+     * One warning per class with attributes that no key fills although the class applies no UAS structural
+     * stereotype and no mapping names them (a third-party model read without {@code --map}): its constraints on
+     * them would be undefined on every sample.
+     */
+    public List<Diagnostic> unmappedAttributes() {
+        java.util.Set<Property> filled = new java.util.HashSet<>();
+        observations().forEach(o -> filled.add(o.property()));
+        List<Diagnostic> out = new java.util.ArrayList<>();
+        for (DomainClass c : classes) {
+            List<String> unmapped = observable(c).stream().filter(p -> !filled.contains(p)).map(Property::getName).toList();
+            if (c.stereotypes().isEmpty() && !unmapped.isEmpty()) {
+                ModelSet.Location at = modelSet.locate(c.type());
+                out.add(Diagnostic.warning(at.file(modelFile), at.line(), at.column(), "class " + c.name() + " applies no UAS"
+                        + " structural stereotype and no mapping names it: its attributes " + String.join(", ", unmapped)
+                        + " map to no flight-data key (map one with --map KEY=" + c.name() + "." + unmapped.get(0)
+                        + " or --mapping FILE)", c.name()));
             }
         }
         return out;

@@ -37,7 +37,8 @@ import org.jspecify.annotations.Nullable;
 public final class Flattener {
     private final DomainModel model;
     private final StateMachine machine;
-    private final List<Diagnostic> findings = new ArrayList<>();
+    /** A problem met on several paths through the machine is reported once. */
+    private final java.util.Set<Diagnostic> findings = new java.util.LinkedHashSet<>();
     private final Map<Vertex, Integer> order = new java.util.HashMap<>();
 
     private Flattener(DomainModel model) {
@@ -346,7 +347,8 @@ public final class Flattener {
         if (s == null) {
             ModelSet.Location at = model.modelSet().locate(target);
             findings.add(Diagnostic.error(at.file(model.modelFile()), at.line(), at.column(),
-                    "transition target is outside the region of its transition", EObjects.label(target)));
+                    "state " + modelName(target) + " is not entered this way: a transition from an initial, choice or"
+                            + " junction pseudostate leads out of the pseudostate's region", EObjects.label(target)));
             return List.of();
         }
         downward.add(0, s);
@@ -413,15 +415,34 @@ public final class Flattener {
         return false;
     }
 
+    /**
+     * Fires one transition. Its main source and target are in the innermost region that encloses both (the least
+     * common ancestor): UML lets a transition cross region borders, exiting the source's enclosing states up to
+     * that region and entering the target's below it, wherever the transition itself is owned.
+     */
     private List<Entry> fireOne(List<Node> config, Node source, Transition t, Event event) {
         Region r = t.getContainer();
+        java.util.Set<Region> aroundTarget = enclosingRegions(t.getTarget());
         Node ctx = source;
         while (!ctx.chain().isEmpty() && !childRegions(ctx).contains(r)) {
-            ctx = new Node(ctx.chain().subList(0, ctx.chain().size() - 1));
+            ctx = parent(ctx);
+        }
+        while (!ctx.chain().isEmpty() && java.util.Collections.disjoint(childRegions(ctx), aroundTarget)) {
+            ctx = parent(ctx);
         }
         final Node context = ctx;
+        Region main = childRegions(context).stream().filter(aroundTarget::contains).findFirst().orElse(null);
+        if (main == null) {
+            ModelSet.Location at = model.modelSet().locate(t);
+            findings.add(Diagnostic.error(at.file(model.modelFile()), at.line(), at.column(),
+                    "state " + modelName(t.getTarget()) + " is not entered from " + modelName(t.getSource())
+                            + ": no region encloses both (the target is inside another state machine, entered only"
+                            + " through its submachine state), so the transition is dropped",
+                    EObjects.label(t)));
+            return List.of();
+        }
         Node exited = config.stream()
-                .filter(n -> n.chain().size() == context.chain().size() + 1 && n.within(context) && n.last().getContainer() == r)
+                .filter(n -> n.chain().size() == context.chain().size() + 1 && n.within(context) && n.last().getContainer() == main)
                 .findFirst().orElse(source);
         List<Node> remaining = config.stream().filter(n -> !n.within(exited)).toList();
         List<Entry> out = new ArrayList<>();
@@ -429,6 +450,19 @@ public final class Flattener {
             List<Node> nodes = new ArrayList<>(remaining);
             nodes.addAll(e.nodes());
             out.add(new Entry(nodes, e.guard()));
+        }
+        return out;
+    }
+
+    private static Node parent(Node n) {
+        return new Node(n.chain().subList(0, n.chain().size() - 1));
+    }
+
+    /** The regions a vertex lies in, innermost first, up to its state machine's top region. */
+    private static java.util.Set<Region> enclosingRegions(Vertex v) {
+        java.util.Set<Region> out = new java.util.LinkedHashSet<>();
+        for (Region r = v.getContainer(); r != null; r = r.getState() == null ? null : r.getState().getContainer()) {
+            out.add(r);
         }
         return out;
     }

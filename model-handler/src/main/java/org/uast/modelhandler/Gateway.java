@@ -63,7 +63,9 @@ public final class Gateway {
             } catch (ModelException e) {
                 throw e;
             } catch (RuntimeException e) {
-                throw new IllegalStateException("internal error: " + e, e);
+                // A bug of ours: said in words (no exception class name), with the detail the exception carries.
+                throw new IllegalStateException("internal error of the model handler (please report it): "
+                        + (e.getMessage() == null ? "no detail" : e.getMessage()), e);
             }
         }
     }

@@ -196,13 +196,17 @@ public final class InstanceModel {
 
     /** Saves the instance model (with its current slot values) as UML. */
     public void save(Path path) {
+        if (java.nio.file.Files.isDirectory(path)) {
+            throw new ModelException(Diagnostic.error(path.toString(), 0, 0, "cannot save the instance model: it is a directory",
+                    "saveInstanceModel"));
+        }
         Resource target = model.modelSet().resourceSet().createResource(URI.createFileURI(path.toAbsolutePath().toString()));
         Package copy = org.eclipse.emf.ecore.util.EcoreUtil.copy(instances);
         target.getContents().add(copy);
         try {
             target.save(Map.of(org.eclipse.emf.ecore.xmi.XMLResource.OPTION_ENCODING, "UTF-8"));
         } catch (IOException e) {
-            throw new ModelException(Diagnostic.error(path.toString(), 0, 0, "cannot save the instance model: " + e.getMessage(), "saveInstanceModel"));
+            throw new ModelException(Diagnostic.error(path.toString(), 0, 0, "cannot save the instance model: " + KeyMapping.ioReason(path, e), "saveInstanceModel"));
         } finally {
             target.unload();
             model.modelSet().resourceSet().getResources().remove(target);

@@ -25,7 +25,8 @@ import org.eclipse.uml2.uml.Vertex;
  * stereotyped as their opposite, dangling stereotype applications, unreachable and dead-end states, transitions the
  * flattened machine never takes, events without a stereotype, constraints on states that are never active, bounds
  * that the documented range of a flight-data key (Contract 1) can never or seldom meet, constraints a vehicle at
- * rest violates everywhere, and state invariants written with {@code and}.
+ * rest violates everywhere, state invariants written with {@code and} or as {@code S and A or B}, and
+ * constraints undefined for every value of their keys.
  */
 public final class Linter {
     private Linter() {
@@ -74,12 +75,14 @@ public final class Linter {
 
     public static List<Diagnostic> lint(DomainModel model, FlatMachine flat, ConstraintEvaluator evaluator) {
         List<Diagnostic> out = new ArrayList<>(model.problems());
+        out.addAll(model.unmappedAttributes());
         out.addAll(flat.findings());
         events(model, out);
         states(model, flat, out);
         if (evaluator != null) {
             out.addAll(evaluator.checkGuards());
             constraints(model, flat, evaluator, out);
+            undefinedForEveryValue(model, flat, evaluator, out);
         }
         return out;
     }
@@ -174,6 +177,11 @@ public final class Linter {
                 out.add(Diagnostic.warning(file, c.line(), c.column(), "state invariant written with 'and': read literally it "
                         + "fails in every state but " + c.namedStates() + "; it is applied only there (write 'implies')", c.id()));
             }
+            if (!c.namedStates().isEmpty() && stateAndThenOr(body)) {
+                out.add(Diagnostic.warning(file, c.line(), c.column(), "'S and A or B' reads as '(S and A) or B': OCL binds 'and'"
+                        + " tighter than 'or', so read literally B alone satisfies it in every state, not only in "
+                        + c.namedStates() + "; write 'S implies (A or B)'", c.id()));
+            }
             bounds(c, body, file, out);
             if (c.states().isEmpty() && c.namedStates().isEmpty()) {
                 String rest = flat.initial();
@@ -181,6 +189,58 @@ public final class Linter {
                 if (r.failed().contains(c.id())) {
                     out.add(Diagnostic.warning(file, c.line(), c.column(), "applies in every state but a vehicle at rest on the "
                             + "ground violates it (e.g. in " + rest + ")", c.id()));
+                }
+            }
+        }
+    }
+
+    /**
+     * {@code S and A or B}, parsed (Eclipse OCL binds {@code and} tighter than {@code or}) as an {@code or} one of
+     * whose operands tests the state and another does not.
+     */
+    private static boolean stateAndThenOr(OCLExpression<?> body) {
+        if (!(body instanceof OperationCallExp<?, ?> op) || !"or".equals(opName(op))) {
+            return false;
+        }
+        List<Object> operands = new ArrayList<>();
+        operands.add(op.getSource());
+        operands.addAll(op.getArgument());
+        return operands.stream().anyMatch(Linter::mentionsState) && !operands.stream().allMatch(Linter::mentionsState);
+    }
+
+    /** Values every key of a constraint is set to, one probe at a time, to find constraints that are never defined. */
+    static final double[] PROBES = {-1000, -10, -1, -0.5, 0, 0.5, 1, 10, 1000};
+
+    /**
+     * A constraint undefined on every probe sample (every key of the model at the same value, for each of
+     * {@link #PROBES}) can never pass or fail: a division by zero, an attribute no key fills, ...
+     */
+    private static void undefinedForEveryValue(DomainModel model, FlatMachine flat, ConstraintEvaluator evaluator,
+            List<Diagnostic> out) {
+        Map<String, List<ConstraintEvaluator.Compiled>> byState = new java.util.LinkedHashMap<>();
+        for (ConstraintEvaluator.Compiled c : evaluator.constraints()) {
+            String state = c.states().isEmpty() ? flat.initial() : flat.states().stream().map(FlatMachine.FlatState::name)
+                    .filter(c.states()::contains).findFirst().orElse(null);
+            if (state != null) {
+                byState.computeIfAbsent(state, k -> new ArrayList<>()).add(c);
+            }
+        }
+        Set<String> keys = new java.util.LinkedHashSet<>();
+        model.observations().forEach(o -> keys.add(o.key()));
+        for (var e : byState.entrySet()) {
+            Set<String> defined = new HashSet<>();
+            for (double probe : PROBES) {
+                Map<String, Double> sample = new HashMap<>();
+                keys.forEach(k -> sample.put(k, probe));
+                List<String> undefined = evaluator.evaluate(e.getKey(), sample).undefined();
+                e.getValue().stream().map(ConstraintEvaluator.Compiled::id).filter(id -> !undefined.contains(id)).forEach(defined::add);
+            }
+            for (ConstraintEvaluator.Compiled c : e.getValue()) {
+                if (!defined.contains(c.id())) {
+                    out.add(Diagnostic.warning(c.file(), c.line(), c.column(), "undefined for every value of its keys "
+                            + (c.keys().isEmpty() ? "(it reads no flight-data key)" : c.keys().toString()) + " (probed "
+                            + fmt(PROBES[0]) + " to " + fmt(PROBES[PROBES.length - 1]) + " in " + e.getKey()
+                            + "): it can never pass or fail (a division by zero, an attribute no key fills?)", c.id()));
                 }
             }
         }

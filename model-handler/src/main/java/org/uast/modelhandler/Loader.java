@@ -66,7 +66,7 @@ public final class Loader {
         if (problems.stream().anyMatch(Diagnostic::isError)) {
             throw new ModelException(problems);
         }
-        return new DomainModel(file, root, List.copyOf(classes), machine, events, List.copyOf(problems), set);
+        return new DomainModel(file, root, List.copyOf(classes), machine, events, List.copyOf(problems), set, List.of());
     }
 
     /** A stereotype and every stereotype it specialises, nearest first. */
@@ -147,12 +147,18 @@ public final class Loader {
             Profile profile = pa.getAppliedProfile();
             if (profile == null || profile.eIsProxy()) {
                 org.eclipse.emf.common.util.URI proxy = profile == null ? null
-                        : ((org.eclipse.emf.ecore.InternalEObject) profile).eProxyURI().trimFragment();
-                String href = proxy == null ? "nothing" : proxy.isFile() ? proxy.toFileString() : proxy.toString();
+                        : ((org.eclipse.emf.ecore.InternalEObject) profile).eProxyURI();
+                org.eclipse.emf.common.util.URI profileFile = proxy == null ? null : proxy.trimFragment();
+                String href = profileFile == null ? "nothing" : profileFile.isFile() ? profileFile.toFileString() : profileFile.toString();
+                boolean fileExists = profileFile != null && profileFile.isFile()
+                        && java.nio.file.Files.isRegularFile(Path.of(profileFile.toFileString()));
+                String message = fileExists
+                        ? "applied profile not found: " + href + " has no element with id " + proxy.fragment()
+                                + " (the model was saved against another version of that profile)"
+                        : "applied profile not found: " + href;
                 // Stereotype applications of a missing profile fail to load, with their own error; a profile that
                 // no element uses (Papyrus' own Default or Deployment profile) does no harm.
-                problems.add(Diagnostic.warning(at.file(file), at.line(), at.column(),
-                        "applied profile not found: " + href, "profileApplication " + xmiId(pa)));
+                problems.add(Diagnostic.warning(at.file(file), at.line(), at.column(), message, "profileApplication " + xmiId(pa)));
             } else if (!profile.isDefined()) {
                 problems.add(Diagnostic.error(at.file(file), at.line(), at.column(),
                         "profile " + profile.getName() + " is not defined (no Ecore definition; define it in Papyrus)",

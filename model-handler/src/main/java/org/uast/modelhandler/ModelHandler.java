@@ -48,7 +48,12 @@ public final class ModelHandler {
      * that makes them unusable is thrown at once.
      */
     public static ModelHandler open(Path modelFile, List<Path> constraintsFiles) {
-        DomainModel model = Loader.load(modelFile);
+        return open(modelFile, constraintsFiles, KeyMapping.NONE);
+    }
+
+    /** As {@link #open(Path, List)}, with flight-data keys mapped by hand onto a model without our profile. */
+    public static ModelHandler open(Path modelFile, List<Path> constraintsFiles, KeyMapping mapping) {
+        DomainModel model = Loader.load(modelFile).withMapping(mapping);
         FlatMachine flat = Flattener.flatten(model);
         InstanceModel instances = new InstanceModel(model);
         ConstraintEvaluator evaluator = new ConstraintEvaluator(model, flat, instances, constraintsFiles);
@@ -145,7 +150,15 @@ public final class ModelHandler {
     }
 
     public String evaluate(String state, String sampleJson) {
-        return resultJson(evaluator.evaluate(state, sample(sampleJson, "sample")));
+        return resultJson(evaluator.evaluate(given(state, "state"), sample(sampleJson, "sample")));
+    }
+
+    /** A request argument that must be given (py4j passes Python's None as null). */
+    private static String given(@Nullable String value, String what) {
+        if (value == null) {
+            throw new ModelException(Diagnostic.error("request", 0, 0, "no " + what + " given (null)", what));
+        }
+        return value;
     }
 
     public String evaluateBatch(String state, String samplesJson) {
@@ -157,17 +170,17 @@ public final class ModelHandler {
         int i = 0;
         for (JsonNode node : array) {
             String where = "samples[" + i++ + "]";
-            out.add(resultNode(evaluator.evaluate(state, sample(node, where))));
+            out.add(resultNode(evaluator.evaluate(given(state, "state"), sample(node, where))));
         }
         return out.toString();
     }
 
     public @Nullable String resolve(String state, String event, String sampleJson) {
-        return evaluator.resolve(state, event, sample(sampleJson, "sample"));
+        return evaluator.resolve(given(state, "state"), given(event, "event"), sample(sampleJson, "sample"));
     }
 
     public void saveInstanceModel(String path) {
-        instances.save(Path.of(path));
+        instances.save(Path.of(given(path, "path")));
     }
 
     public String check() {

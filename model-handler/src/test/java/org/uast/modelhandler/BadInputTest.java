@@ -148,22 +148,22 @@ class BadInputTest {
     void shouldRefuseNonFiniteAndOversizedSamplesAndStayUsable() {
         ModelHandler h = Published.handler();
         ModelException nan = assertThrows(ModelException.class, () -> h.evaluate("TakeOff", "{\"UAV.airspeed\": NaN}"));
-        assertEquals(List.of("<sample:0:0>: sample value is not a finite number: NaN [UAV.airspeed]"), messages(nan));
+        assertEquals(List.of("<sample>: sample value is not a finite number: NaN [UAV.airspeed]"), messages(nan));
         ModelException inf = assertThrows(ModelException.class,
                 () -> h.evaluateBatch("TakeOff", "[{\"UAV.thrust\": 0.5}, {\"UAV.heading\": -Infinity}]"));
-        assertEquals(List.of("<samples[1]:0:0>: sample value is not a finite number: -Infinity [UAV.heading]"), messages(inf));
+        assertEquals(List.of("<samples[1]>: sample value is not a finite number: -Infinity [UAV.heading]"), messages(inf));
         StringBuilder big = new StringBuilder("{");
         for (int i = 0; i <= InstanceModel.MAX_SAMPLE_KEYS; i++) {
             big.append(i == 0 ? "" : ",").append("\"K.k").append(i).append("\": 1");
         }
         ModelException oversized = assertThrows(ModelException.class, () -> h.evaluate("TakeOff", big.append("}").toString()));
-        assertEquals(List.of("<sample:0:0>: oversized sample: 4097 keys, at most 4096 [sample]"), messages(oversized));
+        assertEquals(List.of("<sample>: oversized sample: 4097 keys, at most 4096 [sample]"), messages(oversized));
         ModelException text = assertThrows(ModelException.class, () -> h.evaluate("TakeOff", "{\"UAV.thrust\": \"high\"}"));
-        assertEquals(List.of("<sample:0:0>: sample value is not a number: \"high\" [UAV.thrust]"), messages(text));
+        assertEquals(List.of("<sample>: sample value is not a number: \"high\" [UAV.thrust]"), messages(text));
         ModelException json = assertThrows(ModelException.class, () -> h.evaluate("TakeOff", "{\"UAV.thrust\": 0.5"));
         assertEquals("<sample:1:19>: malformed JSON", messages(json).get(0).substring(0, 29));
         ModelException state = assertThrows(ModelException.class, () -> h.evaluate("Hovering", "{}"));
-        assertEquals(List.of("<request:0:0>: unknown state Hovering [Hovering]"), messages(state));
+        assertEquals(List.of("<request>: unknown state Hovering [Hovering]"), messages(state));
         // The handler answers the next good call.
         assertEquals("{\"failed\":[],\"undefined\":[]", h.evaluate("TakeOff", "{\"UAV.airspeed\": 5, \"UAV.groundspeed\": 5, "
                 + "\"UAV.thrust\": 0.5, \"UAV.heading\": 50, \"Location.latitude\": 45, \"Location.longitude\": 7, "

@@ -48,7 +48,7 @@ class HandlerFeaturesTest {
         assertEquals("Flying_Slow", h.resolve("Idle", "go", "{\"UAV.airspeed\": 12.5}"));
         assertEquals("Idle", h.resolve("Idle", "go", "{\"UAV.airspeed\": 3}"));
         ModelException e = assertThrows(ModelException.class, () -> h.resolve("Idle", "faster", "{}"));
-        assertEquals("<request:0:0>: no transition on faster from Idle [faster]", e.getMessage());
+        assertEquals("<request>: no transition on faster from Idle [faster]", e.getMessage());
     }
 
     @Test
@@ -125,7 +125,7 @@ class HandlerFeaturesTest {
                 Published.constraints().toString(), "--log", log.toString()}, System.out,
                 new PrintStream(err, true, StandardCharsets.UTF_8));
         assertEquals(1, code);
-        assertEquals("<" + log + ":2:7>: not a number: fast [UAV.airspeed]", err.toString(StandardCharsets.UTF_8).strip());
+        assertEquals("<" + log + ":2:7>: not a number: fast (want a decimal number such as -12.5 or 1e-3) [UAV.airspeed]", err.toString(StandardCharsets.UTF_8).strip());
     }
 
     @Test

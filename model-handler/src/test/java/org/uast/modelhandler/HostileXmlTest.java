@@ -93,11 +93,7 @@ class HostileXmlTest {
         ByteArrayOutputStream out = new ByteArrayOutputStream();
         List<String> args = new java.util.ArrayList<>(List.of("check", "--model", model.toString(), "--constraints", ocl.toString()));
         args.addAll(List.of(extra));
-        try {
-            assertEquals(1, Cli.run(args.toArray(String[]::new), new PrintStream(out, true, StandardCharsets.UTF_8), System.err));
-        } catch (IOException e) {
-            throw new java.io.UncheckedIOException(e);
-        }
+        assertEquals(1, Cli.run(args.toArray(String[]::new), new PrintStream(out, true, StandardCharsets.UTF_8), System.err));
         return out.toString(StandardCharsets.UTF_8);
     }
 

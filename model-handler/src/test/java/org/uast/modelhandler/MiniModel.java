@@ -32,10 +32,12 @@ import org.eclipse.uml2.uml.resources.util.UMLResourcesUtil;
  * (airspeed: Real) and «Flying» for states, a class Drone «UAV», and a machine Idle -> Flying(Slow, Fast) on
  * events go / faster / land, where Flying -> Idle on land. Options break or vary it in one way each (a guarded
  * choice on go: airspeed > 10 flies, else, or airspeed <= 10, stays; a second, orthogonal region of Flying with
- * Dark -> Lit on lightOn).
+ * Dark -> Lit on lightOn; a transition owned by Flying's region from Fast to Idle on lightOn, which crosses the
+ * region's border; a transition from Idle on lightOn into state Deep of a second state machine of Drone).
  */
 final class MiniModel {
-    enum Breakage { NONE, UNDEFINED_PROFILE, EMPTY_MACHINE, NO_INITIAL_TRANSITION, DUPLICATE_CLASS, GUARDED_CHOICE, GUARDED_CHOICE_WITHOUT_ELSE, ORTHOGONAL }
+    enum Breakage { NONE, UNDEFINED_PROFILE, EMPTY_MACHINE, NO_INITIAL_TRANSITION, DUPLICATE_CLASS, GUARDED_CHOICE, GUARDED_CHOICE_WITHOUT_ELSE, ORTHOGONAL,
+        CROSS_REGION, INTO_OTHER_MACHINE }
 
     private MiniModel() {
     }
@@ -129,6 +131,15 @@ final class MiniModel {
                 transition(top, idle, fly, goEvent);
             }
             transition(inner, slow, fast, fasterEvent);
+            if (breakage == Breakage.CROSS_REGION) {
+                transition(inner, fast, idle, lightEvent);
+            }
+            if (breakage == Breakage.INTO_OTHER_MACHINE) {
+                StateMachine other = (StateMachine) drone.createOwnedBehavior("OtherFSM", UMLPackage.Literals.STATE_MACHINE);
+                Region otherTop = other.createRegion("otherTop");
+                State deep = (State) otherTop.createSubvertex("Deep", UMLPackage.Literals.STATE);
+                transition(top, idle, deep, lightEvent);
+            }
             transition(top, fly, idle, landEvent);
         }
         save(rs, model, dir.resolve("Mini.uml"));

@@ -44,7 +44,7 @@ class OclDocumentTest {
                 "<" + clash + ":3:18>: duplicate constraint id b, first at <" + general + ":2:18> [b]"),
                 e.diagnostics().stream().map(Diagnostic::toString).toList());
         ModelException none = assertThrows(ModelException.class, () -> OclDocument.read(List.of()));
-        assertEquals("<constraints:0:0>: no constraint file given [constraints]", none.getMessage());
+        assertEquals("<constraints>: no constraint file given [constraints]", none.getMessage());
     }
 
     @Test
