@@ -90,6 +90,7 @@ def test_AutoMissionTakesOffFliesLandsAndDisarms(gcs):
     lat, lon = home_of(g)
     upload(g, [(mavlink.MAV_CMD_NAV_TAKEOFF, 10.0, 0.0, 0.0, 40.0),
                (mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, *offset(lat, lon, 500.0, 0.0), 40.0),
+               (mavlink.MAV_CMD_NAV_LOITER_TURNS, 1.0, *offset(lat, lon, 500.0, 300.0), 40.0),
                (mavlink.MAV_CMD_DO_LAND_START, 0.0, 0.0, 0.0, 0.0),
                (mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, *offset(lat, lon, 300.0, 200.0), 30.0),
                (mavlink.MAV_CMD_NAV_LAND, 0.0, lat, lon, 0.0)])
@@ -102,6 +103,7 @@ def test_AutoMissionTakesOffFliesLandsAndDisarms(gcs):
             break
     texts = " | ".join(g.texts)
     assert "Takeoff to" in texts and "Reached waypoint #2" in texts and "Flare" in texts, texts
+    assert texts.index("waypoint #2") < texts.index("Reached waypoint #5"), "after one turn round #3, on to #5"
     assert g.texts[-2:] == ["Throttle disarmed", "Auto disarmed"]  # Plane::disarm_if_autoland_complete
     gpi = of(msgs, "GLOBAL_POSITION_INT")
     assert max(m.relative_alt for m in gpi) / 1000 > 38.0
@@ -111,6 +113,23 @@ def test_AutoMissionTakesOffFliesLandsAndDisarms(gcs):
     east = math.radians(last.lon / 1e7 - lon) * 6378137.0 * math.cos(math.radians(lat))
     assert math.hypot(north, east) < 150.0, "landed near the land point (after its roll-out)"
     assert g.last["HEARTBEAT"].system_status == mavlink.MAV_STATE_STANDBY
+
+
+def test_TaxiSteersWithTheRudderAndBrakesAtIdle(gcs):
+    g = plane(gcs)
+    g.advance(5.0)
+    assert g.arm() == ACCEPTED  # MANUAL
+    rolled = fly(g, 6, throttle=1300)
+    start = of(rolled, "VFR_HUD")[0].heading
+    for _ in range(6):
+        g.m.mav.rc_channels_override_send(1, 1, 1500, 1500, 1300, 1800, 65535, 65535, 65535, 65535)
+        rolled += g.advance(1.0)
+    turned = (of(rolled, "VFR_HUD")[-1].heading - start) % 360
+    assert 20 < turned < 180, f"right rudder turned the nose wheel {turned} deg"
+    assert max(m.relative_alt for m in of(rolled, "GLOBAL_POSITION_INT")) < 100  # mm: still on the wheels
+    stopped = fly(g, 5, throttle=1000)
+    last = of(stopped, "GLOBAL_POSITION_INT")[-1]
+    assert math.hypot(last.vx, last.vy) == 0, "the brakes hold it at idle"
 
 
 def test_PitotReadsAirspeedNotGroundspeedInWind(gcs):
