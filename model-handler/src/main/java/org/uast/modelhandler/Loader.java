@@ -207,7 +207,7 @@ public final class Loader {
         org.eclipse.emf.ecore.EPackage p = set.resourceSet().getPackageRegistry().getEPackage(ns);
         String message = p == null
                 ? "stereotype application " + qName + " cannot be read: no loaded profile has namespace " + ns
-                        + " (is the profile file missing?)"
+                        + " (is the profile file missing, or was the model saved against another version of it?)"
                 : "unknown stereotype " + stereotype + ": profile " + p.getName() + " defines no such stereotype";
         return Diagnostic.error(at.file(file), at.line(), at.column(), message, qName + " " + xmiId(o));
     }

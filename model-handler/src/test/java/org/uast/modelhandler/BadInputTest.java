@@ -67,9 +67,9 @@ class BadInputTest {
                 "profileApplication ");
         assertEquals(Diagnostic.Severity.WARNING, e.diagnostics().get(0).severity());
         assertDiagnostic(e.diagnostics().get(1), model, lineOf(model, "<MiniProfile:UAV", 1), "stereotype application MiniProfile:UAV cannot be read: no loaded "
-                + "profile has namespace http://uast.org/test/MiniProfile (is the profile file missing?)", "MiniProfile:UAV ");
+                + "profile has namespace http://uast.org/test/MiniProfile (is the profile file missing, or was the model saved against another version of it?)", "MiniProfile:UAV ");
         assertDiagnostic(e.diagnostics().get(2), model, lineOf(model, "<MiniProfile:Flying", 1), "stereotype application MiniProfile:Flying cannot be read: no loaded "
-                + "profile has namespace http://uast.org/test/MiniProfile (is the profile file missing?)", "MiniProfile:Flying ");
+                + "profile has namespace http://uast.org/test/MiniProfile (is the profile file missing, or was the model saved against another version of it?)", "MiniProfile:Flying ");
     }
 
     @Test

@@ -92,6 +92,19 @@ class ForeignModelTest {
     }
 
     @Test
+    void shouldSayCdstsDisplayModelWasSavedAgainstAnotherProfileVersion() throws IOException {
+        Path model = cdst("models/PFDModel.uml");
+        ModelException e = org.junit.jupiter.api.Assertions.assertThrows(ModelException.class, () -> Loader.load(model));
+        assertEquals("<" + model + ":257:" + columnOf(model, 257) + ">: applied profile not found: " + model.resolveSibling(
+                "CDSProfile.profile.uml") + " has no element with id _pGYJGeWnEem0AaKDyhyQ7A (the model was saved against"
+                + " another version of that profile) [profileApplication _pGYImOWnEem0AaKDyhyQ7A]", e.diagnostics().get(2).toString());
+        assertEquals("<" + model + ":264:" + columnOf(model, 264) + ">: stereotype application CDSProfile:AirspeedIndicator cannot"
+                + " be read: no loaded profile has namespace http:///schemas/CDSProfile/_Sk4tQOWmEemRE-Vs4p4Udg/11 (is the profile"
+                + " file missing, or was the model saved against another version of it?) [CDSProfile:AirspeedIndicator"
+                + " _pGYImuWnEem0AaKDyhyQ7A]", e.diagnostics().get(3).toString());
+    }
+
+    @Test
     void shouldWarnOfAttributesNoKeyFillsAndTakeAMapping() throws IOException {
         Path model = cdst("models/ArduPlane1.uml");
         Path ocl = taxiing();
