@@ -150,8 +150,9 @@ class StopAtReset(gym.Wrapper):
 
 
 SB3_FAST = {"learning_starts": 30, "buffer_size": 1000, "train_freq": 3, "target_update_interval": 40,
-            "exploration_fraction": 0.5}
-"""A train_freq of 3 steps puts rollout ends inside episodes, and learning starts before the stop."""
+            "exploration_fraction": 1.0}
+"""A train_freq of 3 steps puts rollout ends inside episodes, learning starts before the stop, and the
+exploration rate decays over the whole run (it depends on the steps the run plans)."""
 
 
 def sb3_buffer(run_dir, name):
@@ -184,6 +185,7 @@ def test_a_resumed_sb3_run_equals_the_uninterrupted_one(tmp_path, name):
         np.testing.assert_array_equal(getattr(resumed.model.replay_buffer, field),
                                       getattr(whole.model.replay_buffer, field), err_msg=field)
     assert resumed.model.num_timesteps == whole.model.num_timesteps
+    assert resumed.model.exploration_rate == whole.model.exploration_rate
     assert_state_dicts_equal(resumed.model.policy.state_dict(), whole.model.policy.state_dict())
 
 

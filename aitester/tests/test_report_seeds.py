@@ -68,7 +68,12 @@ def test_fault_discovery_is_the_first_episode_violating_its_constraints(seeds_di
     assert fault_found_after(run, table["NEVER"]) is None
     text = report.read_text()
     assert "| 3 | NEVER | not found | not found | not found | not found |" in text
-    assert f"| 3 | OVERCLIMB | " in text
+    for k in (3, 8):
+        cells = [fault_found_after(read_run(out / f"seed-{k}" / p), ("C1",))
+                 for p in ("aitester-train", "random-train", "aitester-eval", "random-eval")]
+        assert any(c is not None for c in cells), f"seed {k}: the toy's OVERCLIMB should show somewhere"
+        row = " | ".join("not found" if c is None else str(c) for c in cells)
+        assert f"| {k} | OVERCLIMB | {row} |" in text
 
 
 def test_paired_comparison_is_wilcoxon_and_cliff():
