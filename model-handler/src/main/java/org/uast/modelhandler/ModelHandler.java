@@ -200,8 +200,9 @@ public final class ModelHandler {
             ObjectNode n = list.addObject();
             n.put("severity", d.severity().name().toLowerCase(java.util.Locale.ROOT));
             n.put("file", d.file());
-            n.put("line", d.line());
-            n.put("column", d.column());
+            // An unknown position is null, never 0.
+            n.put("line", d.line() > 0 ? d.line() : null);
+            n.put("column", d.column() > 0 ? d.column() : null);
             n.put("message", d.message());
             n.put("element", d.element());
             n.put("text", d.toString());

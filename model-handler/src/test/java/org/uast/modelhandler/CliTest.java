@@ -68,6 +68,19 @@ class CliTest {
         Path model = dir.resolve("absent.uml");
         Run run = cli("check", "--model", model.toString(), "--constraints", "c.ocl");
         assertEquals(new Run(1, "findings: 1 errors, 0 warnings\nerror   <" + model + ">: file not found [" + model + "]\n", ""), run);
+        Run json = cli("check", "--model", model.toString(), "--constraints", "c.ocl", "--json");
+        assertEquals(1, json.code());
+        assertEquals("{\"severity\":\"error\",\"file\":\"" + model + "\",\"line\":null,\"column\":null,\"message\":\"file not found\","
+                + "\"element\":\"" + model + "\",\"text\":\"<" + model + ">: file not found [" + model + "]\"}",
+                readJson(json.out()).get("findings").get(0).toString());
+    }
+
+    private static com.fasterxml.jackson.databind.JsonNode readJson(String text) {
+        try {
+            return ModelHandler.JSON.readTree(text);
+        } catch (IOException e) {
+            throw new java.io.UncheckedIOException(e);
+        }
     }
 
     @Test
