@@ -80,14 +80,20 @@ def test_the_live_violations_are_found_offline_in_the_same_states(live, capfd, t
     found_live = live_failures(flight)
     assert {("PositionHold", "C31_poshold_roll"), ("Loitering_FlyingStraight", "F01_loiter_yaw_rate")} <= found_live
     capfd.readouterr()
-    csv_out = tmp_path / "samples.csv"
-    assert cli.main(["eval-log", "--log", str(tlog), "--json", "--csv-out", str(csv_out)]) == 0
+    csv_out, per_sample = tmp_path / "samples.csv", tmp_path / "verdicts.csv"
+    assert cli.main(["eval-log", "--log", str(tlog), "--json", "--csv-out", str(csv_out),
+                     "--per-sample", str(per_sample)]) == 0
     out = capfd.readouterr()
     assert {(r["state"], c) for r in json.loads(out.out) for c in r["failed"]} == found_live
     with csv_out.open(newline="") as f:
         written = list(csv.DictReader(f))
     assert [r["state"] for r in written][:1] == ["Disarmed"] and written[-1]["state"] == "Landed"
     assert f"{len(written)} with an inferred state" in out.err
+    assert "maps to no flight-data key" not in out.err  # only the model's keys are written
+    with per_sample.open(newline="") as f:
+        verdicts = list(csv.DictReader(f))
+    assert [(v["state"], float(v["time"])) for v in verdicts] == [(r["state"], float(r["time"])) for r in written]
+    assert {v["state"] for v in verdicts if v["C31_poshold_roll"] == "failed"} == {"PositionHold"}
 
 
 def test_a_dataflash_log_of_the_flight_finds_the_same_violations(live, capfd, tmp_path):

@@ -172,9 +172,12 @@ def infer_log(path: str | os.PathLike[str], states: Sequence[Mapping[str, Any]],
     return StateInference(states).infer(list(read_samples(path, period)))
 
 
-def write_csv(inferred: Sequence[Inferred], out: str | os.PathLike[str]) -> int:
-    """Write the samples with an inferred state as the ``eval-log`` CSV; the number of rows written."""
-    rows = [(i.state, i.sample.time, i.sample.sample) for i in inferred if i.state is not None]
+def write_csv(inferred: Sequence[Inferred], out: str | os.PathLike[str], keys: Iterable[str] | None = None) -> int:
+    """Write the samples with an inferred state as the ``eval-log`` CSV, with only ``keys`` (default: every key
+    of the samples); the number of rows written."""
+    kept = None if keys is None else set(keys)
+    rows = [(i.state, i.sample.time, i.sample.sample if kept is None else
+             {k: v for k, v in i.sample.sample.items() if k in kept}) for i in inferred if i.state is not None]
     with Path(out).open("w", newline="", encoding="utf-8") as f:
         write_log(f, rows)
     return len(rows)
@@ -226,10 +229,11 @@ def evaluate_log(log: Path, model: Path, constraints: Sequence[Path], *, csv_out
             samples = list(read_samples(log, period))  # a log that cannot be read fails before the JVM starts
             with ModelGateway(model=model, constraints=[str(c) for c in constraints],
                               jvm_args=QUICK_START_JVM_ARGS) as gateway:
-                states = gateway.describe()["states"]
-            inferred = StateInference(states).infer(samples)
+                machine = gateway.describe()
+            inferred = StateInference(machine["states"]).infer(samples)
             csv = csv_out or Path(tmp) / f"{log.stem}.csv"
-            rows = write_csv(inferred, csv)
+            # the keys the model maps: eval-log warns of every other column, which a log's conversion did not choose
+            rows = write_csv(inferred, csv, {o["key"] for o in machine["observations"]})
             for line in uninferred_runs(inferred):
                 print(f"{log}: {line}", file=sys.stderr)
             print(f"{log}: {len(inferred)} samples, {rows} with an inferred state"
