@@ -7,6 +7,7 @@ import logging
 import math
 import os
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -38,8 +39,9 @@ def gateway():
 def test_describe_follows_the_interface(gateway):
     d = gateway.describe()
     assert d["model"] == "ArduCopter"
-    assert d["model_file"] == str(MODEL)
-    assert d["constraints_files"] == [str(CONSTRAINTS)]
+    # ModelGateway hands Java resolved paths: compare files, not spellings (../shared may be a symlink)
+    assert Path(d["model_file"]) == MODEL.resolve()
+    assert [Path(f) for f in d["constraints_files"]] == [CONSTRAINTS.resolve()]
     names = [s["name"] for s in d["states"]]
     assert len(names) == 17 and names[0] == "Disarmed"
     climb_left = d["states"][names.index("Climb_TurningLeft")]
@@ -53,7 +55,7 @@ def test_describe_follows_the_interface(gateway):
     assert len(d["constraints"]) == 48
     c16 = d["constraints"][15]
     assert c16["id"] == "C16" and c16["states"] == ["TakeOff"] and c16["keys"] == ["UAV.airspeed"]
-    assert c16["file"] == str(CONSTRAINTS)
+    assert Path(c16["file"]) == CONSTRAINTS.resolve()
     assert d["constraints"][0]["states"] == []
 
 
@@ -102,17 +104,17 @@ def test_resolve_and_check(gateway):
 def test_bad_input_raises_the_java_message_and_the_gateway_stays_up(gateway):
     with pytest.raises(GatewayError) as e:
         gateway.evaluate("Hovering", NOMINAL)
-    assert str(e.value) == "<request:0:0>: unknown state Hovering [Hovering]"
+    assert str(e.value) == "<request>: unknown state Hovering [Hovering]"
     with pytest.raises(GatewayError) as e:
         gateway.evaluate("TakeOff", {"UAV.airspeed": math.nan, "UAV.thrust": math.inf})
-    assert sorted(e.value.diagnostics) == ["<sample:0:0>: sample value is not a finite number: Infinity [UAV.thrust]",
-                                           "<sample:0:0>: sample value is not a finite number: NaN [UAV.airspeed]"]
+    assert sorted(e.value.diagnostics) == ["<sample>: sample value is not a finite number: Infinity [UAV.thrust]",
+                                           "<sample>: sample value is not a finite number: NaN [UAV.airspeed]"]
     with pytest.raises(GatewayError) as e:
         gateway.resolve("Disarmed", "takeoff", NOMINAL)
-    assert str(e.value) == "<request:0:0>: no transition on takeoff from Disarmed [takeoff]"
+    assert str(e.value) == "<request>: no transition on takeoff from Disarmed [takeoff]"
     with pytest.raises(GatewayError) as e:
         gateway.evaluate_batch("TakeOff", [NOMINAL] * 2 + [{f"K.k{i}": 1.0 for i in range(5000)}])
-    assert str(e.value) == "<samples[2]:0:0>: oversized sample: 5000 keys, at most 4096 [samples[2]]"
+    assert str(e.value) == "<samples[2]>: oversized sample: 5000 keys, at most 4096 [samples[2]]"
     assert gateway.evaluate("TakeOff", NOMINAL).failed == ()
 
 

@@ -9,6 +9,7 @@
     aitester replay  RUN_DIR EPISODE    re-fly one test path and re-check its constraints
     aitester export  RUN_DIR EPISODE    turn one test path into an executable pytest file
     aitester fly --events E1,E2,... --csv OUT.csv   fly a scripted flight, write its samples for eval-log
+    aitester eval-log --log F.tlog|F.bin|F.csv     check a recorded flight against the constraints offline
 
 Without ``--connect`` or ``--sitl``, the embedded simulator is started and stopped at exit.
 """
@@ -29,16 +30,35 @@ RUNS = REPO_ROOT / "runs"
 
 
 def _faults(text: str) -> tuple[str, ...]:
+    """Fault names of any embedded vehicle (``_airframe_faults`` checks them against the one flown)."""
     if text.strip().lower() in ("", "none"):
         return ()
-    from uav_sim.vehicles import fault_param
+    from uav_sim.vehicles import VEHICLE_CLASSES
     names = tuple(n.strip().upper() for n in text.split(",") if n.strip())
     for n in names:
-        try:
-            fault_param(n)
-        except ValueError as e:
-            raise argparse.ArgumentTypeError(str(e)) from None
+        errors = _fault_errors(n, VEHICLE_CLASSES)
+        if len(errors) == len(VEHICLE_CLASSES):
+            raise argparse.ArgumentTypeError("; ".join(f"{v}: {e}" for v, e in errors.items()))
     return names
+
+
+def _fault_errors(name: str, airframes) -> dict[str, str]:
+    from uav_sim.vehicles import fault_param
+    errors = {}
+    for airframe in airframes:
+        try:
+            fault_param(name, airframe)
+        except ValueError as e:
+            errors[airframe] = str(e)
+    return errors
+
+
+def _airframe_faults(faults: tuple[str, ...], airframe: str) -> tuple[str, ...]:
+    for name in faults:
+        error = _fault_errors(name, (airframe,)).get(airframe)
+        if error:
+            build_parser().error(f"--faults: {error} (of the {airframe})")
+    return faults
 
 
 def _seeds(text: str) -> tuple[int, ...]:
@@ -61,15 +81,36 @@ def _hyperparameter(text: str) -> tuple[str, object]:
         return name, value
 
 
+def _speedup(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--speedup {text!r}: expected a number") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"--speedup {text!r}: ArduPilot SITL needs a speed-up > 0")
+    return value
+
+
+def _where(p: argparse.ArgumentParser) -> None:
+    """--connect or --sitl, and the simulator's --instance and SITL's --speedup."""
+    from uav_commands.vehicles import SITL_DEFAULT_SPEEDUP
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--connect", metavar="CONNECTION", help="DroneKit connection string of a running vehicle")
+    where.add_argument("--sitl", action="store_true", help="start ArduPilot SITL from $ARDUPILOT_SITL")
+    p.add_argument("--instance", type=int, help="embedded-simulator or SITL instance (port 5760 + 10 * N; "
+                                                "default: a free one)")
+    p.add_argument("--speedup", type=_speedup,
+                   help=f"SITL's speed-up, with --sitl only (default {SITL_DEFAULT_SPEEDUP:g}: the fastest at "
+                        f"which the flight verbs' SITL tests pass on a 2-core machine)")
+
+
 def _common(p: argparse.ArgumentParser, *, episodes: bool = True, learning: bool = True) -> None:
     model, constraints = system_files(DEFAULT_SYSTEM)
     p.add_argument("--seed", type=int, default=1, help="base seed of the run (default 1)")
     if episodes:
         p.add_argument("--episodes", type=int, help="episodes to fly")
     p.add_argument("--faults", type=_faults, help="comma-separated embedded-simulator faults, or 'none'")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--connect", metavar="CONNECTION", help="DroneKit connection string of a running vehicle")
-    where.add_argument("--sitl", action="store_true", help="start ArduPilot SITL from $ARDUPILOT_SITL")
+    _where(p)
     p.add_argument("--model", type=Path, default=model, help=f"UML model (default {model.relative_to(REPO_ROOT)})")
     shown = " ".join(str(c.relative_to(REPO_ROOT)) for c in constraints)
     p.add_argument("--constraints", type=Path, nargs="+", action="extend", metavar="OCL",
@@ -91,7 +132,8 @@ def _common(p: argparse.ArgumentParser, *, episodes: bool = True, learning: bool
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="aitester", description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="log at INFO level, the autopilot's STATUSTEXTs included")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("train", help="train an agent")
@@ -121,13 +163,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("report", help="write the report of an experiment or run directory")
     p.add_argument("run_dir", type=Path)
+    p.add_argument("--mar-window", type=int, metavar="N",
+                   help="moving-average window n of the training curve: it grows from the first episode to n, then "
+                        "slides (default 10, aitester.report_plots.DEFAULT_CURVE_WINDOW; the paper's n = 350 is "
+                        "drawn too once a run has 350 episodes)")
 
     p = sub.add_parser("replay", help="re-fly one episode of a run and re-check its constraints")
     p.add_argument("run_dir", type=Path)
     p.add_argument("episode", type=int)
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--connect", metavar="CONNECTION")
-    where.add_argument("--sitl", action="store_true")
+    _where(p)
 
     p = sub.add_parser("export", help="write one episode of a run as an executable pytest file")
     p.add_argument("run_dir", type=Path)
@@ -139,8 +183,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--events", required=True,
                    help="comma-separated events of the model, flown in order (e.g. armUAV,takeoff,landUAV)")
     p.add_argument("--csv", type=Path, required=True, help="flight log to write (model-handler eval-log --log)")
-    p.add_argument("--instance", type=int, help="embedded-simulator or SITL instance (port 5760 + 10 * N; "
-                                                "default: a free one for the embedded simulator, 0 for SITL)")
+    p.add_argument("--tlog", type=Path, help="also record the flight's MAVLink telemetry there, as MAVProxy does")
+    p.add_argument("--vehicle", choices=("copter", "plane"), default="copter",
+                   help="ArduCopter or ArduPlane (embedded or --sitl); model events the vehicle does not fly are "
+                        "never allowed (default copter)")
+
+    p = sub.add_parser("eval-log", help="check a recorded flight (.tlog, DataFlash .bin or eval-log CSV) against "
+                                        "the constraints, its states inferred from the log")
+    model, constraints = system_files(DEFAULT_SYSTEM)
+    p.add_argument("--log", type=Path, required=True, help="the flight log: .tlog, .bin or .csv")
+    p.add_argument("--model", type=Path, default=model, help=f"UML model (default {model.relative_to(REPO_ROOT)})")
+    p.add_argument("--constraints", type=Path, nargs="+", action="extend", metavar="OCL",
+                   help="OCL constraint files, evaluated together (default: the model's system's)")
+    p.add_argument("--per-sample", type=Path, metavar="FILE", help="eval-log's verdict of every sample, to FILE")
+    p.add_argument("--csv-out", type=Path, metavar="FILE", help="keep the samples converted from the log in FILE")
+    p.add_argument("--json", action="store_true", help="eval-log's per-state table as JSON")
     return parser
 
 
@@ -153,10 +210,11 @@ def _constraints(args) -> tuple[Path, ...]:
 
 
 def _config(args, phase: str, agent: str, episodes: int, default_dir: str) -> RunConfig:
-    faults = args.faults if args.faults is not None else ()
+    faults = _airframe_faults(args.faults, "copter") if args.faults is not None else ()
     return RunConfig(run_dir=args.run_dir or RUNS / default_dir, phase=phase, agent=agent, episodes=episodes,
                      seed=args.seed, model=args.model, constraints=_constraints(args), vehicle=_vehicle(args),
-                     faults=faults, window=args.window, max_episode_steps=args.max_episode_steps,
+                     instance=args.instance, speedup=args.speedup, faults=faults, window=args.window,
+                     max_episode_steps=args.max_episode_steps,
                      hyperparameters=dict(args.hp), checkpoint_every=args.checkpoint_every, resume=args.resume,
                      tensorboard=not args.no_tensorboard, progress=not args.no_progress)
 
@@ -165,9 +223,16 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if not args.verbose:
+        # The autopilot's STATUSTEXTs, which DroneKit logs on "autopilot" (a refused pre-arm check as CRITICAL),
+        # are events of the test: steps.csv and run.log record them; the terminal shows them only with -v.
+        for handler in logging.getLogger().handlers:
+            handler.addFilter(lambda record: record.name != "autopilot")
     stamp = time.strftime("%Y%m%d-%H%M%S")
     if getattr(args, "resume", False) and args.run_dir is None and args.command != "experiment":
         build_parser().error(f"{args.command} --resume needs --run-dir (the run to continue)")
+    if getattr(args, "speedup", None) is not None and not args.sitl:
+        build_parser().error(f"{args.command} --speedup is SITL's: it needs --sitl")
     if args.command in ("train", "random"):
         from aitester.train import train
         agent = args.agent if args.command == "train" else "random"
@@ -208,10 +273,11 @@ def main(argv: list[str] | None = None) -> int:
         print(report)
     elif args.command == "report":
         from aitester.report import write_report
-        print(write_report(args.run_dir))
+        print(write_report(args.run_dir, mar_window=args.mar_window))
     elif args.command == "replay":
         from aitester.replay import replay
-        result = replay(args.run_dir, args.episode, vehicle=_vehicle(args))
+        result = replay(args.run_dir, args.episode, vehicle=_vehicle(args), instance=args.instance,
+                        speedup=args.speedup)
         return 0 if result.matches else 1
     elif args.command == "fly":
         from aitester.env import UASTestEnv
@@ -221,10 +287,11 @@ def main(argv: list[str] | None = None) -> int:
         except ScriptError as e:
             build_parser().error(str(e))
         env = UASTestEnv(args.model, _constraints(args), vehicle=_vehicle(args), seed=args.seed,
-                         faults=args.faults or (), window=args.window, max_episode_steps=max(1, len(events)),
-                         instance=args.instance)
+                         faults=_airframe_faults(args.faults or (), args.vehicle), window=args.window,
+                         max_episode_steps=max(1, len(events)), instance=args.instance, speedup=args.speedup,
+                         airframe=args.vehicle, unflown_events="mask")
         try:
-            flight = fly_script(env, events, args.csv, seed=args.seed)
+            flight = fly_script(env, events, args.csv, seed=args.seed, tlog=args.tlog)
         except ScriptError as e:
             print(f"aitester fly: {e}", file=sys.stderr)
             return 2
@@ -232,6 +299,14 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
         print(f"{flight.path}: {flight.rows} samples of {len(flight.steps)} events"
               + (f" (the flight ended: {flight.ended})" if flight.ended else ""))
+    elif args.command == "eval-log":
+        from aitester.offline import FlightLogError, evaluate_log
+        try:
+            return evaluate_log(args.log, args.model, _constraints(args), csv_out=args.csv_out,
+                                per_sample=args.per_sample, json=args.json)
+        except FlightLogError as e:
+            print(f"aitester eval-log: {e}", file=sys.stderr)
+            return 2
     elif args.command == "export":
         from aitester.export import export_test
         out = args.out or Path(args.run_dir) / "tests" / f"test_episode_{args.episode}.py"

@@ -4,20 +4,27 @@ Layout of one run directory::
 
     run.json      configuration, seed, agent, library versions, sha256 of the model and constraints files,
                   start time (and one entry per resume)
-    steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall
+    steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall,
+                  message,autopilot
     samples.csv   episode,step,state,t_vehicle,failed,undefined,sample,margins
                   (sample = one JSON object of flight data; margins = one JSON object, constraint id -> signed
                   margin or null, docs/INTERFACES.md "Margins"; files written before margins lack the column)
     episodes.csv  episode,return,length,outcome,path,unique_violations,n_unique,t_wall,seed
     paths.txt     <episode>\\t<state> > <state> > ...
+    run.log       the log of the run while a RunWriter is open: the tool's warnings (and its INFO lines with
+                  ``aitester -v``) and the autopilot's STATUSTEXTs that DroneKit logs at WARNING and above
 
 Constraint id lists are joined by ``;`` and state paths by `` > ``. ``t_vehicle`` is vehicle seconds at the end
 of the step; ``t_wall`` is the wall-clock duration in seconds of the step (steps.csv) or of the whole episode,
-reset included (episodes.csv), so that durations add up across a resumed run.  Every append is flushed and fsync'd before
-the call returns, so a run killed at any moment loses at most the row being written; that row is then a torn
-last line (no trailing newline), which both :func:`read_run` and ``RunWriter(..., resume=True)`` discard.
-An episode is complete once its row is in ``episodes.csv``; resuming drops the steps and samples of the
-episode that was in flight, so that it can be flown again from its start.
+reset included (episodes.csv), so that durations add up across a resumed run. ``message`` is what the flight
+event reported (done, timed out, or refused with the COMMAND_ACK result and the autopilot's reason);
+``autopilot`` is every STATUSTEXT the autopilot sent during the step, ``<vehicle s> s <SEVERITY>: <text>``
+joined by `` | `` (e.g. ``4.0 s CRITICAL: PreArm: RTL mode not armable``): events of the test, which the terminal
+shows only with ``aitester -v``. A steps.csv written before these two columns existed reads with both empty.
+Every append is flushed and fsync'd before the call returns, so a run killed at any moment loses at most the
+row being written; that row is then a torn last line (no trailing newline), which both :func:`read_run` and
+``RunWriter(..., resume=True)`` discard. An episode is complete once its row is in ``episodes.csv``; resuming
+drops the steps and samples of the episode that was in flight, so that it can be flown again from its start.
 """
 from __future__ import annotations
 
@@ -26,6 +33,7 @@ import datetime as _dt
 import hashlib
 import io
 import json
+import logging
 import os
 import platform
 from dataclasses import dataclass, field
@@ -35,6 +43,8 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 from aitester.config import constraint_files
 
+log = logging.getLogger(__name__)
+
 __all__ = [
     "EPISODE_OUTCOMES",
     "EpisodeRecord",
@@ -43,6 +53,7 @@ __all__ = [
     "RunWriter",
     "SampleRecord",
     "StepRecord",
+    "format_statustexts",
     "read_run",
     "resolve_constraint_paths",
     "resolve_input_path",
@@ -51,10 +62,14 @@ __all__ = [
 EPISODE_OUTCOMES = ("goal", "crash", "truncated", "link_lost", "aborted")
 
 STEPS_COLUMNS = ("episode", "step", "state", "action", "event", "correct", "next_state", "reward", "failed",
-                 "undefined", "outcome", "t_vehicle", "t_wall")
+                 "undefined", "outcome", "t_vehicle", "t_wall", "message", "autopilot")
+STEPS_COLUMNS_BEFORE_MESSAGES = STEPS_COLUMNS[:-2]
+"""The header of steps.csv in runs recorded before ``message`` and ``autopilot``: still read, and upgraded on
+resume."""
+STATUSTEXT_SEPARATOR = " | "
 SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample", "margins")
-#: samples.csv as written before margins: read as it is (no margins); a resumed run gains the column.
-SAMPLES_COLUMNS_WITHOUT_MARGINS = SAMPLES_COLUMNS[:-1]
+SAMPLES_COLUMNS_BEFORE_MARGINS = SAMPLES_COLUMNS[:-1]
+"""The header of samples.csv in runs recorded before ``margins``: still read (no margins), and upgraded on resume."""
 EPISODES_COLUMNS = ("episode", "return", "length", "outcome", "path", "unique_violations", "n_unique", "t_wall",
                     "seed")
 
@@ -63,6 +78,8 @@ STEPS_CSV = "steps.csv"
 SAMPLES_CSV = "samples.csv"
 EPISODES_CSV = "episodes.csv"
 PATHS_TXT = "paths.txt"
+RUN_LOG = "run.log"
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 
 ID_SEPARATOR = ";"
 PATH_SEPARATOR = " > "
@@ -92,6 +109,22 @@ class StepRecord:
     outcome: str
     t_vehicle: float
     t_wall: float
+    message: str = ""
+    """What the flight event reported (empty for an incorrect action)."""
+    autopilot: str = ""
+    """The autopilot's STATUSTEXTs of the step (:func:`format_statustexts`)."""
+
+
+def format_statustexts(records: Iterable[Sequence[Any]]) -> str:
+    """``(vehicle s, severity, text)`` records as the ``autopilot`` column: ``4.0 s CRITICAL: PreArm: ...``
+    joined by :data:`STATUSTEXT_SEPARATOR`."""
+    return STATUSTEXT_SEPARATOR.join(f"{float(t):.1f} s {severity}: {_one_line(text)}"
+                                     for t, severity, text in records)
+
+
+def _one_line(text: str) -> str:
+    # a row is one physical line: resume and the torn-line check split the files on newlines
+    return " ".join(str(text).split())
 
 
 @dataclass(frozen=True)
@@ -199,15 +232,16 @@ def _complete_lines(path: Path) -> list[str]:
 
 def _rows(path: Path, columns: Sequence[str],
           older: Sequence[str] | None = None) -> Iterator[tuple[int, dict[str, str]]]:
-    """(line number, row) of each complete data row; the header must match ``columns`` (or ``older``)."""
+    """(line number, row) of each complete data row; the header must match ``columns``, or ``older`` (the first
+    columns of ``columns``, a file written before the others existed: they read as empty)."""
     lines = _complete_lines(path)
     if not lines:
         return
     header = next(csv.reader([lines[0]]))
-    if older is not None and tuple(header) == tuple(older):
-        columns = older
     if tuple(header) != tuple(columns):
-        raise RunFormatError(f"{path}:1:1: header {','.join(header)!r} != expected {','.join(columns)!r}")
+        if older is None or tuple(header) != tuple(older):
+            raise RunFormatError(f"{path}:1:1: header {','.join(header)!r} != expected {','.join(columns)!r}")
+        lines = lines[:1] + [line + "," * (len(columns) - len(older)) for line in lines[1:]]
     # csv handles quoted newlines; feed it the complete part and track physical line numbers.
     reader = csv.reader(io.StringIO("".join(line + "\n" for line in lines[1:])))
     for fields in reader:
@@ -237,7 +271,8 @@ def _step_from_row(path: Path, line: int, row: Mapping[str, str]) -> StepRecord:
         episode=p("episode", int), step=p("step", int), state=row["state"], action=p("action", int),
         event=row["event"], correct=p("correct", bool), next_state=row["next_state"], reward=p("reward", float),
         failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), outcome=row["outcome"],
-        t_vehicle=p("t_vehicle", float), t_wall=p("t_wall", float))
+        t_vehicle=p("t_vehicle", float), t_wall=p("t_wall", float), message=row["message"],
+        autopilot=row["autopilot"])
 
 
 def _episode_from_row(path: Path, line: int, row: Mapping[str, str]) -> EpisodeRecord:
@@ -304,14 +339,17 @@ class RunWriter:
         window, sample_period, max_episode_steps, hyperparameters, model_info); stored in ``run.json``.
     :param resume: continue an existing run: keep ``run.json`` (the new config must have the same seed), drop
         torn last lines and the steps and samples of the episode that was in flight.
+    :param episodes_before: with ``resume``, also drop every episode numbered this or higher (the training
+        state to continue from was saved after this many episodes, so those are flown again).
     """
 
-    def __init__(self, run_dir: Path, config: dict, *, resume: bool = False) -> None:
+    def __init__(self, run_dir: Path, config: dict, *, resume: bool = False,
+                 episodes_before: int | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         run_json = self.run_dir / RUN_JSON
         if resume and run_json.exists():
-            self.meta = self._resume(run_json, config)
+            self.meta = self._resume(run_json, config, episodes_before)
         else:
             if (self.run_dir / EPISODES_CSV).exists() and _complete_lines(self.run_dir / EPISODES_CSV)[1:]:
                 raise FileExistsError(f"{self.run_dir}: holds a run already (episodes.csv has rows); "
@@ -320,10 +358,15 @@ class RunWriter:
                 (self.run_dir / name).unlink(missing_ok=True)
             self.meta = self._new_meta(config)
             self._write_json(run_json, self.meta)
+        self._add_new_columns(self.run_dir / STEPS_CSV, STEPS_COLUMNS_BEFORE_MESSAGES, STEPS_COLUMNS)
+        self._add_new_columns(self.run_dir / SAMPLES_CSV, SAMPLES_COLUMNS_BEFORE_MARGINS, SAMPLES_COLUMNS)
         self._steps = _AppendFile(self.run_dir / STEPS_CSV, STEPS_COLUMNS)
         self._samples = _AppendFile(self.run_dir / SAMPLES_CSV, SAMPLES_COLUMNS)
         self._episodes = _AppendFile(self.run_dir / EPISODES_CSV, EPISODES_COLUMNS)
         self._paths = _AppendFile(self.run_dir / PATHS_TXT, None)
+        self._log = logging.FileHandler(self.run_dir / RUN_LOG, encoding="utf-8")
+        self._log.setFormatter(logging.Formatter(LOG_FORMAT))
+        logging.getLogger().addHandler(self._log)
 
     # --- creation and resume -------------------------------------------------------------------------------
 
@@ -339,21 +382,25 @@ class RunWriter:
         return {"format": 1, "config": config, "seed": config.get("seed"), "agent": config.get("agent"),
                 "versions": _versions(), "sha256": hashes, "started": _now(), "resumed": []}
 
-    def _resume(self, run_json: Path, config: dict) -> dict:
+    def _resume(self, run_json: Path, config: dict, episodes_before: int | None) -> dict:
         meta = json.loads(run_json.read_text(encoding="utf-8"))
         if meta.get("seed") != config.get("seed"):
             raise ValueError(f"{run_json}: cannot resume with seed {config.get('seed')!r}, "
                              f"the run was started with seed {meta.get('seed')!r}")
         episodes_csv = self.run_dir / EPISODES_CSV
-        self._rewrite(episodes_csv, _complete_lines(episodes_csv))
+        lines = _complete_lines(episodes_csv)
+        kept = lines[:1] + [line for line in lines[1:]
+                            if episodes_before is None or self._episode_of(line, episodes_csv) < episodes_before]
+        if len(kept) < len(lines):
+            log.warning("%s: the training state was saved after %d episodes; the results of the %d episode(s) "
+                        "after them are dropped and those episodes flown again", self.run_dir, episodes_before,
+                        len(lines) - len(kept))
+        self._rewrite(episodes_csv, kept)
         completed = {r.episode for r in self._read_episodes()}
-        for name, columns in ((STEPS_CSV, STEPS_COLUMNS), (SAMPLES_CSV, SAMPLES_COLUMNS)):
+        for name in (STEPS_CSV, SAMPLES_CSV):
             path = self.run_dir / name
             lines = _complete_lines(path)
             keep = lines[:1] + [line for line in lines[1:] if self._episode_of(line, path) in completed]
-            if name == SAMPLES_CSV and keep and tuple(next(csv.reader(keep[:1]))) == SAMPLES_COLUMNS_WITHOUT_MARGINS:
-                # A run from before margins: its rows gain an empty margins cell, so that new rows fit the header.
-                keep = [",".join(SAMPLES_COLUMNS)] + [line + "," for line in keep[1:]]
             self._rewrite(path, keep)
         self._rewrite(self.run_dir / PATHS_TXT,
                       [self._path_line(r) for r in self._read_episodes()])
@@ -361,6 +408,14 @@ class RunWriter:
                                                "config": config})
         self._write_json(run_json, meta)
         return meta
+
+    @classmethod
+    def _add_new_columns(cls, path: Path, older: Sequence[str], columns: Sequence[str]) -> None:
+        """A resumed run recorded before the file had its last columns (steps.csv ``message`` and ``autopilot``,
+        samples.csv ``margins``): add them, empty."""
+        lines = _complete_lines(path)
+        if lines and tuple(next(csv.reader([lines[0]]))) == tuple(older):
+            cls._rewrite(path, [",".join(columns)] + [line + "," * (len(columns) - len(older)) for line in lines[1:]])
 
     @staticmethod
     def _episode_of(line: str, path: Path) -> int | None:
@@ -409,7 +464,8 @@ class RunWriter:
         self._steps.write_rows([(
             record.episode, record.step, record.state, record.action, record.event, int(bool(record.correct)),
             record.next_state, _number(record.reward), _join_ids(record.failed), _join_ids(record.undefined),
-            record.outcome, _number(record.t_vehicle), _number(record.t_wall))])
+            record.outcome, _number(record.t_vehicle), _number(record.t_wall), _one_line(record.message),
+            record.autopilot)])
 
     def write_samples(self, episode: int, step: int, state: str, samples: Sequence[Mapping[str, float]],
                       results: Sequence[Any], *, t_vehicle: Sequence[float] | None = None) -> None:
@@ -447,6 +503,8 @@ class RunWriter:
     def close(self) -> None:
         for f in (self._steps, self._samples, self._episodes, self._paths):
             f.close()
+        logging.getLogger().removeHandler(self._log)
+        self._log.close()
 
     def __enter__(self) -> RunWriter:
         return self
@@ -470,7 +528,8 @@ class Run:
         self.config: dict = self.meta.get("config", {})
         steps_csv = self.run_dir / STEPS_CSV
         self.steps: list[StepRecord] = [_step_from_row(steps_csv, line, row)
-                                        for line, row in _rows(steps_csv, STEPS_COLUMNS)]
+                                        for line, row in _rows(steps_csv, STEPS_COLUMNS,
+                                                               STEPS_COLUMNS_BEFORE_MESSAGES)]
         episodes_csv = self.run_dir / EPISODES_CSV
         self.episodes: list[EpisodeRecord] = [_episode_from_row(episodes_csv, line, row)
                                               for line, row in _rows(episodes_csv, EPISODES_COLUMNS)]
@@ -478,7 +537,7 @@ class Run:
 
     def iter_samples(self) -> Iterator[SampleRecord]:
         path = self.run_dir / SAMPLES_CSV
-        for line, row in _rows(path, SAMPLES_COLUMNS, SAMPLES_COLUMNS_WITHOUT_MARGINS):
+        for line, row in _rows(path, SAMPLES_COLUMNS, SAMPLES_COLUMNS_BEFORE_MARGINS):
             yield _sample_from_row(path, line, row)
 
     @property

@@ -5,23 +5,22 @@ tester never sets a value that silently does nothing. MAVLink limits names to 16
 """
 from __future__ import annotations
 
-from uav_sim.params import INT8, INT16, INT32, REAL32, SIMULATION_DEFS, ParamDef, ParamStore
+from uav_sim.params import INT8, INT16, INT32, REAL32, ParamDef, ParamStore, vehicle_params
 from uav_sim.vehicles.copter.faults import FAULTS
 
 COPTER_DEFS = [
     # Identity and arming
     ParamDef("SYSID_THISMAV", 1, INT16, "MAVLink system id of the vehicle"),
-    ParamDef("FRAME_CLASS", 1, INT8, "1 = quad (the only frame simulated)"),
-    ParamDef("FRAME_TYPE", 1, INT8, "1 = X"),
+    ParamDef("FRAME_CLASS", 1, INT8, "1 = quad, the only frame simulated: another refuses to arm"),
+    ParamDef("FRAME_TYPE", 1, INT8, "1 = X, the only type simulated: another refuses to arm"),
     ParamDef("ARMING_CHECK", 1, INT32, "bitmask of pre-arm checks, 1 = all, 0 = none"),
     ParamDef("DISARM_DELAY", 10, INT8, "s landed with zero throttle before auto-disarm, 0 = never"),
     ParamDef("FS_CRASH_CHECK", 1, INT8, "1 = disarm when a crash is detected"),
-    ParamDef("FS_THR_ENABLE", 1, INT8, "RC throttle failsafe; the simulated RC link never fails"),
-    ParamDef("FS_GCS_ENABLE", 0, INT8, "GCS failsafe: 0 off, 1 RTL, 5 land (no heartbeat for FS_GCS_TIMEOUT)"),
-    ParamDef("FS_GCS_TIMEOUT", 5, REAL32, "s without a GCS heartbeat before the GCS failsafe"),
+    ParamDef("FS_GCS_ENABLE", 0, INT8, "GCS failsafe: 0 off, 1-3 RTL, 4-5 land (no heartbeat for FS_GCS_TIMEOUT)"),
+    ParamDef("FS_GCS_TIMEOUT", 5, REAL32, "s without a HEARTBEAT from system 255 before the GCS failsafe"),
     ParamDef("RC_OVERRIDE_TIME", 3, REAL32, "s an RC_CHANNELS_OVERRIDE value stays valid"),
     # Battery monitor and failsafe
-    ParamDef("BATT_MONITOR", 4, INT8, "4 = analog voltage and current"),
+    ParamDef("BATT_MONITOR", 4, INT8, "4 = analog voltage and current, 0 = none (no battery telemetry or failsafe)"),
     ParamDef("BATT_CAPACITY", 3300, INT32, "mAh, pack capacity used for the remaining level"),
     ParamDef("BATT_ARM_VOLT", 0, REAL32, "V below which arming is refused, 0 = no check"),
     ParamDef("BATT_LOW_VOLT", 10.5, REAL32, "V, low failsafe threshold (after BATT_LOW_TIMER)"),
@@ -77,7 +76,6 @@ COPTER_DEFS = [
     ParamDef("PILOT_SPEED_UP", 250, INT16, "cm/s climb at full throttle stick"),
     ParamDef("PILOT_SPEED_DN", 0, INT16, "cm/s descent at zero throttle stick, 0 = PILOT_SPEED_UP"),
     ParamDef("PILOT_ACCEL_Z", 250, INT16, "cm/s/s vertical acceleration of pilot-controlled climb"),
-    ParamDef("PILOT_TKOFF_ALT", 0, REAL32, "cm take-off altitude in ALT_HOLD/LOITER, 0 = none"),
     ParamDef("THR_DZ", 100, INT16, "PWM dead zone around mid-throttle"),
     ParamDef("LAND_SPEED", 50, INT16, "cm/s descent speed of the final landing stage"),
     ParamDef("LAND_SPEED_HIGH", 0, INT16, "cm/s descent above LAND_ALT_LOW, 0 = WPNAV_SPEED_DN"),
@@ -100,6 +98,4 @@ COPTER_DEFS = [
 
 
 def copter_params() -> ParamStore:
-    """The copter's parameter table at its defaults: its own, the simulation's, then one switch per fault."""
-    return ParamStore(COPTER_DEFS + SIMULATION_DEFS
-                      + [ParamDef(f.param, 0, INT8, f"fault {f.name}: {f.summary}") for f in FAULTS])
+    return vehicle_params(COPTER_DEFS, FAULTS)

@@ -6,18 +6,18 @@ current vehicle time and return ArduPilot's answer; STATUSTEXT lines go to ``sel
 from __future__ import annotations
 
 import math
-import random
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.params import ParamStore
-from uav_sim.vehicles.base import SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO, SEVERITY_WARNING, Vehicle
+from uav_sim.vehicles.base import (COMMON_SENSORS, SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO,
+                                   SEVERITY_WARNING, Vehicle, rc_stick)
 from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
 from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
 from uav_sim.vehicles.copter.params import copter_params
 from uav_sim.vehicles.copter.physics import CURRENT_AVIONICS, Airframe, battery_current
-from uav_sim.world import DT, GRAVITY, Battery, Home, Wind
+from uav_sim.world import DT, GRAVITY, Battery, Home
 
 S = mavlink
 PREARM_REPORT_PERIOD = 30.0  # s between "PreArm:" reports while disarmed and not armable (PREARM_DISPLAY_PERIOD)
@@ -47,21 +47,8 @@ GUIDED_FLAG_MODES = {AUTO, RTL, LOITER, GUIDED, CIRCLE, POSHOLD, BRAKE}  # HEART
 MANUAL_THROTTLE = {STABILIZE, DRIFT}
 ARMABLE = {STABILIZE, ALT_HOLD, GUIDED, LOITER, DRIFT, POSHOLD}
 ALLOWS_FLIP = {STABILIZE, ALT_HOLD}
-SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL | S.MAV_SYS_STATUS_SENSOR_3D_MAG
-           | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | S.MAV_SYS_STATUS_SENSOR_GPS
-           | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-           | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-           | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-           | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_AHRS)
+SENSORS = COMMON_SENSORS | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION  # the rangefinder
 ACCEPTED, FAILED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED
-
-
-def rc_stick(pwm: float, dead_zone: float = 20.0) -> float:
-    """-1..1 from a 1000..2000 PWM stick, with a dead zone around 1500."""
-    v = pwm - 1500.0
-    if abs(v) <= dead_zone:
-        return 0.0
-    return clamp((v - math.copysign(dead_zone, v)) / (500.0 - dead_zone), -1.0, 1.0)
 
 
 class Copter(Vehicle):
@@ -76,25 +63,18 @@ class Copter(Vehicle):
     default_params = staticmethod(copter_params)
 
     def __init__(self, home: Home, params: ParamStore | None = None) -> None:
-        self.params = params or copter_params()
-        self.home0 = home
+        super().__init__(home, params)
         self.gains = Gains()
         self.att = AttitudeController(self.gains)
         self.pos = PositionController(self.gains)
         self.air = Airframe()
         self.battery = Battery(CURRENT_AVIONICS)
-        self.texts: list[tuple[int, str]] = []
-        self.mission: list = []  # uploaded items (stored, not flown), kept across reboots
         self.reboot()
 
     # ---------------------------------------------------------------------------------------------------
     def reboot(self) -> None:
         """Vehicle back at home, disarmed, time zero, RNG from SIM_SEED (parameters kept)."""
-        self.rng = random.Random(int(self.params["SIM_SEED"]))
-        self.wind = Wind(self.rng)
-        self.home = Home(self.home0.lat, self.home0.lon, self.home0.alt, self.home0.heading)
-        self.t = 0.0
-        self.steps = 0
+        self._reboot_world()
         self.air.reset(math.radians(self.home.heading))
         self.att.reset(math.radians(self.home.heading))
         self.battery.reset(self.params["SIM_BATT_CAP_AH"], self.params["SIM_BATT_VOLTAGE"])
@@ -106,6 +86,8 @@ class Copter(Vehicle):
         self.disarm_timer = 0.0
         self.crashed = False
         self.failsafe_battery = 0  # 0 none, 1 low, 2 critical
+        self.failsafe_gcs = False
+        self.gcs_seen_t = None
         self.batt_low_since = None
         self.rc = [1500] * 8
         self.rc[2] = 1000
@@ -134,8 +116,6 @@ class Copter(Vehicle):
         self.throttle_out = 0.0
         self.acc_up = 0.0
         self.accel_ef = (0.0, 0.0, 0.0)  # m/s/s NED, 1 Hz low-passed acceleration less gravity (land_accel_ef_filter)
-        self.wind_vec = (0.0, 0.0, 0.0)
-        self.home_sent = False
         self.on_params_changed()
 
     def on_params_changed(self) -> None:
@@ -175,6 +155,8 @@ class Copter(Vehicle):
     def arming_failure(self, force: bool = False) -> str | None:
         """Why arming is refused now (ArduCopter's check text, without its "Arm: "/"PreArm: " prefix)."""
         p = self.params
+        if p["FRAME_CLASS"] != 1 or p["FRAME_TYPE"] != 1:
+            return "Check firmware or FRAME_CLASS"  # AP_Arming_Copter: the motors of no other frame exist here
         if self.t < ATTITUDE_READY_AFTER:
             return "EKF attitude is bad"
         if not force and p["ARMING_CHECK"] != 0:
@@ -357,6 +339,10 @@ class Copter(Vehicle):
         return None
 
     @property
+    def battery_monitored(self) -> bool:
+        return self.params["BATT_MONITOR"] != 0
+
+    @property
     def yaw_target(self) -> float:
         """rad, the heading the attitude controller holds (SET_ATTITUDE_TARGET without an attitude keeps it)."""
         return self.att.yaw_target
@@ -437,6 +423,8 @@ class Copter(Vehicle):
                          fe + k * (a.r10 * a.fx + a.r11 * a.fy + a.r12 * a.fz - fe),
                          fd + k * (world_fd + GRAVITY - fd))
         self.battery.step(battery_current(a.total_motor_output()), DT)
+        if self.gcs_seen_t is not None:
+            self._gcs_failsafe()
         if self.armed:
             self._land_detector()
             self._crash_check(roll, pitch)
@@ -448,10 +436,12 @@ class Copter(Vehicle):
                 self.say(SEVERITY_CRITICAL, "PreArm: " + failure)
 
     def _update_glitch(self) -> None:
-        if not self.fault["GPS_GLITCH"] or self.t < 20.0:
+        # The first glitch 10 s after boot, while a flight is still taking off: later glitches the position
+        # controller flies back from at up to LOIT_SPEED, which the hold states' groundspeed bounds allow.
+        if not self.fault["GPS_GLITCH"] or self.t < 10.0:
             self.glitch_n = 0.0
             return
-        phase = self.t % 20.0
+        phase = (self.t - 10.0) % 20.0
         self.glitch_n = 25.0 * min(1.0, phase / 0.5) if phase < 5.0 else 0.0
 
     def _throttle_stick(self) -> float:
@@ -751,8 +741,35 @@ class Copter(Vehicle):
         if self.disarm_timer >= delay:
             self.disarm(checks=False)
 
+    def _gcs_failsafe(self) -> None:
+        """Copter::failsafe_gcs_check: no ground-station HEARTBEAT for FS_GCS_TIMEOUT s (once one was seen)."""
+        p = self.params
+        if not p["FS_GCS_ENABLE"]:
+            self.failsafe_gcs = False
+            return
+        lost = self.t - self.gcs_seen_t > p["FS_GCS_TIMEOUT"]
+        if lost == self.failsafe_gcs:
+            return
+        self.failsafe_gcs = lost
+        if not lost:
+            self.say(SEVERITY_WARNING, "GCS Failsafe Cleared")
+            return
+        self.rc_override = [0] * 8  # RC_Channels::clear_overrides
+        if self.armed and self.land_complete:
+            self.disarm(checks=False)
+            self.say(SEVERITY_WARNING, "GCS Failsafe - Disarming")
+            return
+        self.say(SEVERITY_WARNING, "GCS Failsafe")
+        if not self.armed:
+            return
+        action = int(p["FS_GCS_ENABLE"])
+        if action in (4, 5) or not self.set_mode(RTL):  # 4 SmartRTL or land, 5 land; SmartRTL is not simulated
+            self.set_mode(LAND)
+
     def _battery_failsafe(self) -> None:
         p, b = self.params, self.battery
+        if not self.battery_monitored:
+            return
         remaining_mah = p["BATT_CAPACITY"] - b.consumed_ah * 1000.0
         low_v = p["BATT_LOW_VOLT"] > 0 and b.voltage < p["BATT_LOW_VOLT"]
         crit_v = p["BATT_CRT_VOLT"] > 0 and b.voltage < p["BATT_CRT_VOLT"]

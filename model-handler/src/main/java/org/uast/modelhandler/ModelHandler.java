@@ -48,7 +48,12 @@ public final class ModelHandler {
      * that makes them unusable is thrown at once.
      */
     public static ModelHandler open(Path modelFile, List<Path> constraintsFiles) {
-        DomainModel model = Loader.load(modelFile);
+        return open(modelFile, constraintsFiles, KeyMapping.NONE);
+    }
+
+    /** As {@link #open(Path, List)}, with flight-data keys mapped by hand onto a model without our profile. */
+    public static ModelHandler open(Path modelFile, List<Path> constraintsFiles, KeyMapping mapping) {
+        DomainModel model = Loader.load(modelFile).withMapping(mapping);
         FlatMachine flat = Flattener.flatten(model);
         InstanceModel instances = new InstanceModel(model);
         ConstraintEvaluator evaluator = new ConstraintEvaluator(model, flat, instances, constraintsFiles);
@@ -145,7 +150,15 @@ public final class ModelHandler {
     }
 
     public String evaluate(String state, String sampleJson) {
-        return resultNode(evaluator.evaluateMargins(state, sample(sampleJson, "sample"))).toString();
+        return resultNode(evaluator.evaluateMargins(given(state, "state"), sample(sampleJson, "sample"))).toString();
+    }
+
+    /** A request argument that must be given (py4j passes Python's None as null). */
+    private static String given(@Nullable String value, String what) {
+        if (value == null) {
+            throw new ModelException(Diagnostic.error("request", 0, 0, "no " + what + " given (null)", what));
+        }
+        return value;
     }
 
     public String evaluateBatch(String state, String samplesJson) {
@@ -157,17 +170,17 @@ public final class ModelHandler {
         int i = 0;
         for (JsonNode node : array) {
             String where = "samples[" + i++ + "]";
-            out.add(resultNode(evaluator.evaluateMargins(state, sample(node, where))));
+            out.add(resultNode(evaluator.evaluateMargins(given(state, "state"), sample(node, where))));
         }
         return out.toString();
     }
 
     public @Nullable String resolve(String state, String event, String sampleJson) {
-        return evaluator.resolve(state, event, sample(sampleJson, "sample"));
+        return evaluator.resolve(given(state, "state"), given(event, "event"), sample(sampleJson, "sample"));
     }
 
     public void saveInstanceModel(String path) {
-        instances.save(Path.of(path));
+        instances.save(Path.of(given(path, "path")));
     }
 
     public String check() {
@@ -187,8 +200,9 @@ public final class ModelHandler {
             ObjectNode n = list.addObject();
             n.put("severity", d.severity().name().toLowerCase(java.util.Locale.ROOT));
             n.put("file", d.file());
-            n.put("line", d.line());
-            n.put("column", d.column());
+            // An unknown position is null, never 0.
+            n.put("line", d.line() > 0 ? d.line() : null);
+            n.put("column", d.column() > 0 ? d.column() : null);
             n.put("message", d.message());
             n.put("element", d.element());
             n.put("text", d.toString());
