@@ -45,14 +45,21 @@ def test_train_then_eval_then_report(tmp_path):
     evaluation = tmp_path / "eval"
     aitester("eval", "--load", run / "model.zip", "--episodes", 1, "--run-dir", evaluation, *TINY)
     assert len(read_run(evaluation).episodes) == 1
-    report = aitester("report", run)
-    assert report.endswith("report.md")
+    report = Path(aitester("report", run))
+    # the report's configuration table: the run's agent, seed, episodes asked for, ..., episodes flown
+    assert report.name == "report.md" and report.is_relative_to(run)
+    assert re.search(r"^\| \S+ \| dqn-lstm \| 3 \| 2 \| .* \| 2 \|$", report.read_text(), re.M), report.read_text()
 
 
 def test_experiment_writes_all_phases_and_the_report(tmp_path):
     out = tmp_path / "exp"
-    report = aitester("experiment", "--episodes", 2, "--eval-episodes", 1, "--run-dir", out, *TINY)
-    assert report.endswith("report.md")
+    report = Path(aitester("experiment", "--episodes", 2, "--eval-episodes", 1, "--run-dir", out, *TINY))
+    text = report.read_text()
+    # the configuration table: agent, seed (evaluation episodes are seeded apart from training's), episodes
+    # asked for, ..., episodes flown
+    for phase, agent, seed, n in (("aitester-train", "dqn-lstm", 3, 2), ("random-train", "random", 3, 2),
+                                  ("aitester-eval", "dqn-lstm", 1003, 1), ("random-eval", "random", 1003, 1)):
+        assert re.search(rf"^\| {phase} \| {agent} \| {seed} \| {n} \| .* \| {n} \|$", text, re.M), phase
     meta = json.loads((out / "experiment.json").read_text())
     assert meta["faults"] == ["TAKEOFF_OVERSHOOT", "CIRCLE_YAW_OVERSHOOT", "POSHOLD_ROLL_OSC"]
     for phase, n in (("aitester-train", 2), ("random-train", 2), ("aitester-eval", 1), ("random-eval", 1)):

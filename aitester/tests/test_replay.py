@@ -160,8 +160,9 @@ def _e2e_ready() -> str | None:
 
 @pytest.mark.e2e
 def test_recorded_episode_replays_and_exports_on_the_embedded_simulator(tmp_path):
-    """Record a short episode on the real gateway + embedded simulator; replay it in-process and compare; export
-    it and run the exported pytest file."""
+    """Record a short episode that violates a constraint (the seeded roll oscillation in position hold) on the
+    real gateway + embedded simulator; replay it in-process and compare; export it and run the exported pytest
+    file."""
     reason = _e2e_ready()
     if reason:
         pytest.skip(reason)
@@ -170,25 +171,25 @@ def test_recorded_episode_replays_and_exports_on_the_embedded_simulator(tmp_path
     model = REPO / "shared-models/ArduCopter/ArduCopter.uml"
     constraints = REPO / "shared-models/ArduCopter/ArduCopter.ocl"
     run_dir = tmp_path / "run"
-    env = UASTestEnv(model, constraints, seed=3, max_episode_steps=4)
+    faults = ["POSHOLD_ROLL_OSC"]
+    env = UASTestEnv(model, constraints, seed=3, max_episode_steps=4, faults=faults)
     try:
         config = {"agent": "scripted", "seed": 3, "episodes": 1, "phase": "random",
-                  "model": relative_to_repo(model), "constraints": relative_to_repo(constraints), "faults": [],
+                  "model": relative_to_repo(model), "constraints": relative_to_repo(constraints), "faults": faults,
                   "vehicle": "embedded", "window": 3.0, "sample_period": 0.5, "max_episode_steps": 4,
                   "hyperparameters": {}, "model_info": env.model_info}
         with RunWriter(run_dir, config) as writer:
             recorder = RunRecorder(env, writer, seed=3)
-            _, info = recorder.reset()
-            done = False
-            while not done:
-                action = int(info["action_mask"].argmax())  # the first correct event: a flight, not -1s
-                _, _, terminated, truncated, info = recorder.step(action)
-                done = terminated or truncated
+            recorder.reset()
+            for event in ("armUAV", "takeoff", "holdPosition", "landUAV"):
+                recorder.step(env.event_names.index(event))
     finally:
         env.close()
     result = replay(run_dir, 0, printer=None)
     assert [s.replayed_next_state for s in result.steps] == [s.original_next_state for s in result.steps]
+    assert "C31_poshold_roll" in result.steps[2].original_failed
     assert result.matches, [(s.step, s.original_failed, s.replayed_failed) for s in result.steps]
+    assert [s.replayed_failed for s in result.steps] == [s.original_failed for s in result.steps]
     exported = export_test(run_dir, 0, tmp_path / "exported" / "test_exported.py")
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(exported)],
                           cwd=tmp_path, capture_output=True, text=True, timeout=600)
