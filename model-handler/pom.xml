@@ -136,4 +136,42 @@
       </plugin>
     </plugins>
   </build>
+
+  <profiles>
+    <!-- Mutation testing (mvn -Pmutation test-compile org.pitest:pitest-maven:mutationCoverage; bench/mutation.sh):
+         PIT on the evaluator, the flattener and the instance model; slow, so not part of the default build. -->
+    <profile>
+      <id>mutation</id>
+      <build>
+        <plugins>
+          <plugin>
+            <groupId>org.pitest</groupId>
+            <artifactId>pitest-maven</artifactId>
+            <version>1.17.4</version>
+            <dependencies>
+              <dependency>
+                <groupId>org.pitest</groupId>
+                <artifactId>pitest-junit5-plugin</artifactId>
+                <version>1.2.1</version>
+              </dependency>
+            </dependencies>
+            <configuration>
+              <targetClasses>
+                <param>org.uast.modelhandler.ConstraintEvaluator*</param>
+                <param>org.uast.modelhandler.Flattener*</param>
+                <param>org.uast.modelhandler.FlatMachine*</param>
+                <param>org.uast.modelhandler.InstanceModel*</param>
+              </targetClasses>
+              <targetTests><param>org.uast.modelhandler.*Test</param></targetTests>
+              <threads>${pit.threads}</threads>
+              <timestampedReports>false</timestampedReports>
+              <outputFormats><param>XML</param><param>HTML</param></outputFormats>
+              <exportLineCoverage>false</exportLineCoverage>
+            </configuration>
+          </plugin>
+        </plugins>
+      </build>
+      <properties><pit.threads>1</pit.threads></properties>
+    </profile>
+  </profiles>
 </project>
