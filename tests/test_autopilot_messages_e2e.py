@@ -1,9 +1,11 @@
 """The autopilot's STATUSTEXTs are events of the test: ``aitester`` records them in each step's row of steps.csv
 and in run.log, and shows them on the terminal only with ``-v`` (the CLI as a user runs it, on the embedded
 simulator with the BATT_CLIFF fault, whose collapsing pack makes the autopilot send a CRITICAL "Battery 1 is
-low" about two minutes of vehicle time into a flight)."""
+low" about two minutes of vehicle time into a flight); run.json records the settle times the samples were
+judged with."""
 
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -73,3 +75,5 @@ def test_autopilot_messages_are_recorded_and_shown_only_with_v(tmp_path, actions
     assert "CRITICAL autopilot: Battery 1 is low" in (run_dir / "run.log").read_text()
     terminal = done.stdout + done.stderr
     assert ("Battery 1 is low" in terminal) is verbose, terminal
+    settle = json.loads((run_dir / "run.json").read_text())["config"]["settle"]
+    assert Path(settle["file"]).name == "ArduCopter.settle.json" and settle["seconds"]["PositionHold"] > 0

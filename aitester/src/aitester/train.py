@@ -43,12 +43,14 @@ def make_env(cfg: RunConfig) -> UASTestEnv:
 
 
 def run_record(cfg: RunConfig, env: Any, hyperparameters: dict) -> dict:
-    """The configuration ``run.json`` stores: the run's settings, the model's ``describe()``, and how the
-    environment bound the observation and the events (for replay and export)."""
+    """The configuration ``run.json`` stores: the run's settings, the model's ``describe()``, how the
+    environment bound the observation and the events (for replay and export), and its settle times."""
     base = env.unwrapped
     record = cfg.to_record(base.model_info, hyperparameters)
     record["observation_keys"] = list(base.observation_keys)
-    record["flight_events"] = dict(base.describe_config()["flight_events"])
+    described = base.describe_config()
+    record["flight_events"] = dict(described["flight_events"])
+    record["settle"] = described["settle"]  # the settle file and times the samples were judged with
     return record
 
 
