@@ -33,6 +33,9 @@ LINK_TIMEOUT = 3.0
 """Wall seconds without a HEARTBEAT after which the link is declared lost (docs/INTERFACES.md)."""
 ACK_TIMEOUT = 5.0
 """Wall seconds to wait for the COMMAND_ACK of one command before reporting ``NO_ACK``."""
+ACKS_KEPT = 256
+"""COMMAND_ACKs remembered for the commands in flight; every lockstep grant is acknowledged too (hundreds an
+episode), and only those that came after a command was sent are ever read."""
 TIME_STALL_TIMEOUT = 15.0
 """Wall seconds vehicle time may stand still, while we wait on it, before the vehicle counts as lost."""
 REBOOT_TIME_DROP = 1.0
@@ -123,7 +126,9 @@ class UastVehicle(dronekit.Vehicle):
         self._time_wall = time.monotonic()
         self._reboots = 0
         self._expect_reboot = False
-        self._acks: list[tuple[int, int]] = []          # (command, result), in arrival order
+        self._acks: collections.deque[tuple[int, int]] = collections.deque(maxlen=ACKS_KEPT)
+        """(command, result) of the newest COMMAND_ACKs, in arrival order."""
+        self._ack_count = 0
         self.statustexts: collections.deque[tuple[float, int, str]] = collections.deque(maxlen=200)
         """(vehicle seconds, severity, text) of the newest STATUSTEXTs."""
         self._statustext_count = 0
@@ -154,6 +159,7 @@ class UastVehicle(dronekit.Vehicle):
                 self.max_abs_roll = max(self.max_abs_roll, abs(math.degrees(msg.roll)))
             elif name == "COMMAND_ACK":
                 self._acks.append((msg.command, msg.result))
+                self._ack_count += 1
                 if (msg.command == mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN and self._expect_reboot
                         and msg.result == mavlink.MAV_RESULT_ACCEPTED):
                     self._rebooted()
@@ -311,12 +317,13 @@ class UastVehicle(dronekit.Vehicle):
 
     def _acknowledged(self, command: int, msg: Any, ack_timeout: float) -> int:
         with self._cond:
-            seen = len(self._acks)
+            seen = self._ack_count
         self.send_mavlink(msg)
         found: list[int] = []
 
         def acked() -> bool:
-            for cmd, result in self._acks[seen:]:
+            new = self._ack_count - seen
+            for cmd, result in (list(self._acks)[-new:] if new > 0 else []):
                 if cmd == command and result != mavlink.MAV_RESULT_IN_PROGRESS:
                     found.append(result)
                     return True
