@@ -25,6 +25,8 @@ from pathlib import Path
 
 from aitester.config import (DEFAULT_SYSTEM, PAPER_EVAL_EPISODES, PAPER_TRAIN_EPISODES, REPO_ROOT, RunConfig,
                              system_files)
+from aitester.policy import EVAL_POLICIES
+from aitester.reward import DEFAULT_REWARD, REWARDS
 
 RUNS = REPO_ROOT / "runs"
 
@@ -125,6 +127,15 @@ def _common(p: argparse.ArgumentParser, *, episodes: bool = True, learning: bool
     p.add_argument("--hp", type=_hyperparameter, action="append", default=[], metavar="NAME=VALUE",
                    help="agent hyperparameter, e.g. --hp batch_size=64 (repeatable)")
     p.add_argument("--checkpoint-every", type=int, default=10, help="episodes between checkpoints (default 10)")
+    p.add_argument("--reward", choices=REWARDS, default=DEFAULT_REWARD,
+                   help=f"what a step pays: paper (Eq. 1) or novelty (new violations and margin shaping, "
+                        f"aitester/README.md; default {DEFAULT_REWARD})")
+    p.add_argument("--eval-policy", choices=EVAL_POLICIES, default="epsilon",
+                   help="how evaluation picks a trained agent's actions (default epsilon)")
+    p.add_argument("--eval-epsilon", type=float, default=0.05,
+                   help="random-action chance per evaluation step with --eval-policy epsilon (default 0.05)")
+    p.add_argument("--eval-temperature", type=float, default=1.0,
+                   help="softmax temperature over the action values with --eval-policy softmax (default 1)")
     p.add_argument("--no-tensorboard", action="store_true", help="do not write TensorBoard logs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -152,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("experiment", help="train AITester and Random, evaluate both, report")
     _common(p)
+    p.add_argument("--agent", default="dqn-lstm",
+                   help="the agent trained and evaluated against Random (default dqn-lstm; e.g. falsifier)")
     p.add_argument("--eval-episodes", type=int, help="evaluation episodes of each approach")
     p.add_argument("--full", action="store_true",
                    help=f"the paper's budget: {PAPER_TRAIN_EPISODES} training, {PAPER_EVAL_EPISODES} evaluation")
@@ -216,7 +229,9 @@ def _config(args, phase: str, agent: str, episodes: int, default_dir: str) -> Ru
                      instance=args.instance, speedup=args.speedup, faults=faults, window=args.window,
                      max_episode_steps=args.max_episode_steps,
                      hyperparameters=dict(args.hp), checkpoint_every=args.checkpoint_every, resume=args.resume,
-                     tensorboard=not args.no_tensorboard, progress=not args.no_progress)
+                     tensorboard=not args.no_tensorboard, progress=not args.no_progress, reward=args.reward,
+                     eval_policy=args.eval_policy, eval_epsilon=args.eval_epsilon,
+                     eval_temperature=args.eval_temperature)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -258,7 +273,7 @@ def main(argv: list[str] | None = None) -> int:
             name = args.name or f"{system}-seeds{args.seeds[0]}-{args.seeds[-1]}"
         else:
             name = args.name or f"{system}-seed{args.seed}"
-        base = _config(args, "train", "dqn-lstm", train_episodes, name)
+        base = _config(args, "train", args.agent, train_episodes, name)
         directory = args.run_dir or RUNS / name
         default_faults = experiment.DEFAULT_FAULTS if base.vehicle == "embedded" else ()
         faults = args.faults if args.faults is not None else default_faults

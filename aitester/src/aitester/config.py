@@ -230,6 +230,15 @@ class RunConfig:
     """write TensorBoard event files to ``run_dir/tensorboard``."""
     progress: bool = True
     """show a tqdm progress bar."""
+    reward: str = "paper"
+    """what a step pays: ``paper`` (Eq. 1) or ``novelty`` (the guided reward), :mod:`aitester.reward`."""
+    eval_policy: str = "epsilon"
+    """how evaluation picks actions from a trained agent: ``greedy``, ``epsilon`` or ``softmax``
+    (:mod:`aitester.policy`)."""
+    eval_epsilon: float = 0.05
+    """the chance of a uniformly random action at each evaluation step under ``epsilon``."""
+    eval_temperature: float = 1.0
+    """the softmax temperature over the agent's action values under ``softmax``, in their units."""
 
     def to_record(self, model_info: dict | None = None, hyperparameters: dict | None = None) -> dict:
         return {"phase": self.phase, "agent": self.agent, "episodes": self.episodes, "seed": self.seed,
@@ -240,7 +249,9 @@ class RunConfig:
                 "sample_period": self.sample_period, "max_episode_steps": self.max_episode_steps,
                 "history": self.history,
                 "hyperparameters": self.hyperparameters if hyperparameters is None else hyperparameters,
-                "checkpoint_every": self.checkpoint_every,
+                "checkpoint_every": self.checkpoint_every, "reward": self.reward,
+                "eval_policy": self.eval_policy, "eval_epsilon": self.eval_epsilon,
+                "eval_temperature": self.eval_temperature,
                 "load": None if self.load is None else relative_to_repo(self.load),
                 "model_info": model_info or {}}
 

@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from aitester.config import KEY_RANGES, PAPER_OBSERVATION, constraint_files, gateway_constraints
+from aitester.reward import PaperReward, Reward
 from aitester.settle import load_settle_times
 from aitester.vehicle_link import DroneKitLink, VehicleLink, link_lost_errors
 
@@ -86,11 +87,13 @@ class UASTestEnv(gym.Env):
 
     ## Rewards
 
-    Eq. 1 of the paper: ``1 + m`` for a correct action, where ``m`` is the number of *distinct* constraints
-    that failed in at least one sample of the action window (a constraint failing in five samples counts once;
-    every failing sample is still reported in ``info["results"]``); ``-1`` for an incorrect one. A constraint
-    that cannot be evaluated because a key is missing is *undefined*, reported in ``info["undefined"]`` and not
-    rewarded.
+    By default Eq. 1 of the paper: ``1 + m`` for a correct action, where ``m`` is the number of *distinct*
+    constraints that failed in at least one sample of the action window (a constraint failing in five samples
+    counts once; every failing sample is still reported in ``info["results"]``); ``-1`` for an incorrect one. A
+    constraint that cannot be evaluated because a key is missing is *undefined*, reported in ``info["undefined"]``
+    and not rewarded. ``env.reward_function`` (a :class:`aitester.reward.Reward`; a run sets it from its
+    ``reward`` setting) may be the guided reward instead, which also reads the margins of the window's last
+    sample; ``info["reward_terms"]`` gives the parts of the step's reward.
 
     ## Starting State
 
@@ -130,7 +133,7 @@ class UASTestEnv(gym.Env):
     seconds when the command was accepted or refused), ``settle`` (vehicle seconds the entered state settled
     for), ``results`` (one :class:`SampleVerdict` per sample: its failed and undefined ids, after settling),
     ``statustexts`` (``(vehicle s, severity, text)`` of each STATUSTEXT the autopilot sent during the step),
-    ``action_mask`` and, at the end of an episode, ``episode_outcome``.
+    ``reward_terms`` (:class:`aitester.reward.StepTerms`), ``action_mask`` and, at the end of an episode, ``episode_outcome``.
 
     ## Arguments
 
@@ -214,6 +217,8 @@ class UASTestEnv(gym.Env):
         self._steps = 0
         self._t_vehicle = 0.0
         self._needs_reset = True
+        self.reward_function: Reward = PaperReward()
+        """What a step pays (:mod:`aitester.reward`)."""
 
     # -- construction from describe() ---------------------------------------------------------------------
 
@@ -355,6 +360,7 @@ class UASTestEnv(gym.Env):
         self._t_vehicle = float(t_vehicle)
         self._frames = [self._frame(self._state, sample)] * self.history
         self._needs_reset = False
+        self.reward_function.reset()
         info = {"state": self._state, "t_vehicle": self._t_vehicle, "action_mask": self.action_mask(),
                 "vehicle_seed": vehicle_seed, "samples": [sample]}
         return self._observation(), info
@@ -375,7 +381,8 @@ class UASTestEnv(gym.Env):
         episode_outcome = None
 
         if (state, event) not in self._transitions:
-            reward = -1.0
+            terms = self.reward_function.step(correct=False, next_state=state, failed=(), margins={},
+                                              terminated=False)
             info.update(correct=False, next_state=state, outcome="incorrect")
         else:
             try:
@@ -401,7 +408,6 @@ class UASTestEnv(gym.Env):
                        for r, t in zip(self.gateway.evaluate_batch(next_state, samples) if samples else [], taken)]
             failed = sorted({c for r in results for c in r.failed})
             undefined = sorted({c for r in results for c in r.undefined} - set(failed))
-            reward = 1.0 + len(failed)
             self._state = next_state
             self._t_vehicle = float(result.t_end)
             if samples:
@@ -417,11 +423,16 @@ class UASTestEnv(gym.Env):
                 terminated, episode_outcome = True, "goal"
             elif getattr(result, "crashed", False) or getattr(result, "failsafe", False):
                 terminated, episode_outcome = True, "crash"
+            terms = self.reward_function.step(correct=True, next_state=next_state, failed=failed,
+                                              margins=results[-1].margins if results else {},
+                                              terminated=terminated)
 
         if not terminated and self._steps >= self.max_episode_steps:
             truncated, episode_outcome = True, "truncated"
         info["t_vehicle"] = self._t_vehicle
         info["action_mask"] = self.action_mask()
+        info["reward_terms"] = terms
+        reward = terms.total
         if episode_outcome is not None:
             info["episode_outcome"] = episode_outcome
             self._needs_reset = True

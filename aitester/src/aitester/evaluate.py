@@ -9,8 +9,10 @@ from pathlib import Path
 from aitester.agents import agent_class
 from aitester.config import RunConfig
 from aitester.env import UASTestEnv
+from aitester.policy import EvaluationPolicy
 from aitester.results import RunWriter
-from aitester.train import load_agent, recorded_episodes, run_env, run_episode, run_record, seed_everything
+from aitester.train import (load_agent, recorded_episodes, restore_reward, run_env, run_episode, run_record,
+                            seed_everything, use_reward)
 
 
 def trained_agent_name(model: Path) -> str | None:
@@ -22,8 +24,9 @@ def trained_agent_name(model: Path) -> str | None:
 
 
 def evaluate(cfg: RunConfig, env: UASTestEnv | None = None) -> Path:
-    """Fly ``cfg.episodes`` episodes greedily with the model ``cfg.load`` (or, without one, the agent
-    ``cfg.agent`` untrained, which is how the Random baseline is evaluated); returns the run directory."""
+    """Fly ``cfg.episodes`` episodes with the model ``cfg.load`` (or, without one, the agent ``cfg.agent``
+    untrained, which is how the Random baselines are evaluated), its actions picked by ``cfg.eval_policy``
+    (:mod:`aitester.policy`); returns the run directory."""
     seed_everything(cfg.seed)
     with run_env(cfg, env) as env:
         if cfg.load is not None:
@@ -34,10 +37,15 @@ def evaluate(cfg: RunConfig, env: UASTestEnv | None = None) -> Path:
             if cls.learns:
                 raise ValueError(f"evaluating {cfg.agent!r} needs a trained model (--load)")
             agent = cls(env.observation_space, env.action_space, seed=cfg.seed)
+        use_reward(cfg, env, agent.hyperparameters())
+        policy = EvaluationPolicy(cfg.eval_policy, seed=cfg.seed, epsilon=cfg.eval_epsilon,
+                                  temperature=cfg.eval_temperature)
         writer = RunWriter(Path(cfg.run_dir), run_record(cfg, env, agent.hyperparameters()), resume=cfg.resume)
         first = len(writer.completed_episodes())
+        if first:
+            restore_reward(env, Path(cfg.run_dir))
         with recorded_episodes(cfg, env, writer, first, agent.hyperparameters()) as (recorder, logger):
             for episode in range(first, cfg.episodes):
-                run_episode(recorder, agent, episode, learn=False)
+                run_episode(recorder, agent, episode, learn=False, policy=policy)
                 logger.episode(recorder, {})
     return Path(cfg.run_dir)

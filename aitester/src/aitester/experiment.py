@@ -71,15 +71,15 @@ def run_experiment(experiment_dir: Path, *, train_episodes: int = DEFAULT_TRAIN_
     experiment_dir.mkdir(parents=True, exist_ok=True)
     base = base or RunConfig(run_dir=experiment_dir)
     hyperparameters = dict(base.hyperparameters)
-    if train_episodes < 1000 and "epsilon_decay" not in hyperparameters:
+    if base.agent == "dqn-lstm" and train_episodes < 1000 and "epsilon_decay" not in hyperparameters:
         hyperparameters["epsilon_decay"] = max(1.0, SHORT_BUDGET_EPSILON_DECAY_SHARE * train_episodes)
     shared = dataclasses.replace(base, seed=seed, faults=tuple(faults), resume=resume)
     phases = {
-        "aitester-train": dataclasses.replace(shared, phase="train", agent="dqn-lstm", episodes=train_episodes,
+        "aitester-train": dataclasses.replace(shared, phase="train", agent=base.agent, episodes=train_episodes,
                                               hyperparameters=hyperparameters),
         "random-train": dataclasses.replace(shared, phase="random", agent="random", episodes=train_episodes,
                                             hyperparameters={}),
-        "aitester-eval": dataclasses.replace(shared, phase="eval", agent="dqn-lstm", episodes=eval_episodes,
+        "aitester-eval": dataclasses.replace(shared, phase="eval", agent=base.agent, episodes=eval_episodes,
                                              seed=seed + EVAL_SEED_OFFSET, hyperparameters={},
                                              load=experiment_dir / "aitester-train" / MODEL_FILE),
         "random-eval": dataclasses.replace(shared, phase="eval", agent="random", episodes=eval_episodes,
@@ -87,7 +87,7 @@ def run_experiment(experiment_dir: Path, *, train_episodes: int = DEFAULT_TRAIN_
     }
     record = {"system": Path(base.model).stem, "model": relative_to_repo(base.model),
               "constraints": [relative_to_repo(c) for c in constraint_files(base.constraints)], "seed": seed,
-              "faults": list(faults),
+              "faults": list(faults), "agent": base.agent, "reward": base.reward, "eval_policy": base.eval_policy,
               "vehicle": base.vehicle, "speedup": base.speedup, "train_episodes": train_episodes,
               "eval_episodes": eval_episodes, "phases": list(PHASES), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "repository": str(REPO_ROOT)}

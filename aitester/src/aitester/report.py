@@ -218,7 +218,8 @@ def _constraint_files(config: dict, meta: dict) -> str:
 
 def _configuration(experiment: dict | None, phases: dict[str, Run]) -> list[str]:
     lines = ["## Configuration", ""]
-    keys = ("agent", "seed", "episodes", "faults", "vehicle", "window", "sample_period", "max_episode_steps")
+    keys = ("agent", "seed", "episodes", "faults", "vehicle", "window", "sample_period", "max_episode_steps",
+            "reward", "eval_policy")
     rows = []
     for phase, run in phases.items():
         c = run.config

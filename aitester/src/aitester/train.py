@@ -19,10 +19,12 @@ import numpy as np
 import torch
 
 from aitester.agents import Agent, agent_class
-from aitester.config import RunConfig
+from aitester.config import DQNArgs, RunConfig
 from aitester.env import UASTestEnv
+from aitester.policy import EvaluationPolicy
 from aitester.recording import RunRecorder
-from aitester.results import RunWriter
+from aitester.results import RunWriter, read_run
+from aitester.reward import make_reward
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +53,20 @@ def run_record(cfg: RunConfig, env: Any, hyperparameters: dict) -> dict:
     described = base.describe_config()
     record["flight_events"] = dict(described["flight_events"])
     record["settle"] = described["settle"]  # the settle file and times the samples were judged with
+    record["reward_settings"] = base.reward_function.describe()
     return record
+
+
+def use_reward(cfg: RunConfig, env: Any, hyperparameters: dict) -> None:
+    """Make ``env`` pay the run's reward, discounted with the agent's gamma (DQN+LSTM's default without one)."""
+    env.unwrapped.reward_function = make_reward(cfg.reward, gamma=hyperparameters.get("gamma", DQNArgs.gamma))
+
+
+def restore_reward(env: Any, run_dir: Path) -> None:
+    """A resumed run's reward continues from the (state, constraint) pairs its completed episodes violated."""
+    run = read_run(run_dir)
+    env.unwrapped.reward_function.restore(
+        {(s.next_state, c) for s in run.steps_of(e.episode) if s.correct for c in s.failed} for e in run.episodes)
 
 
 def seed_everything(seed: int) -> None:
@@ -113,15 +128,22 @@ def _mean_metrics(samples: list[dict[str, float]]) -> dict[str, float]:
     return {k: float(np.mean([m[k] for m in samples if k in m])) for k in names}
 
 
-def run_episode(recorder: RunRecorder, agent: Agent, episode: int, *, learn: bool) -> dict[str, float]:
+def run_episode(recorder: RunRecorder, agent: Agent, episode: int, *, learn: bool,
+                policy: EvaluationPolicy | None = None) -> dict[str, float]:
     """Fly one episode; with ``learn`` the agent learns from every transition (only terminations are dones)
-    and explores, without it the agent acts greedily. Returns the episode's mean learning scalars."""
+    and explores, without it the agent acts by ``policy`` (greedily without one). Returns the episode's mean
+    learning scalars."""
     agent.episode = episode
     obs, info = recorder.reset(options={"episode": episode})
     state, start, done = None, True, False
     step_metrics: list[dict[str, float]] = []
+    if policy is not None:
+        policy.start_episode(episode)
     while not done:
-        action, state = agent.predict(obs, state, start, deterministic=not learn)
+        if learn or policy is None:
+            action, state = agent.act(obs, state, start, deterministic=not learn, action_mask=info["action_mask"])
+        else:
+            action, state = policy.act(agent, obs, state, start, info["action_mask"])
         next_obs, reward, terminated, truncated, info = recorder.step(action)
         if learn:
             metrics = agent.observe(state, action, reward, next_obs, terminated, truncated, info)
@@ -177,6 +199,7 @@ def train(cfg: RunConfig, env: UASTestEnv | None = None) -> Path:
         agent: Agent = cls(env.observation_space, env.action_space, seed=cfg.seed,
                            hyperparameters=cfg.hyperparameters)
         hyperparameters = agent.hyperparameters()
+        use_reward(cfg, env, hyperparameters)
         # 4. results, resumption: the checkpoint is written after an episode's results, so a run stopped in
         # between has results of an episode the checkpoint has not learnt from; that episode is flown again
         # (same seed, same training state), which gives the run it would have been without the stop.
@@ -198,6 +221,8 @@ def train(cfg: RunConfig, env: UASTestEnv | None = None) -> Path:
             raise ValueError(f"{resume_file} holds the training state after {learnt} episodes, but {run_dir} "
                              f"has results of only {first}")
         agent.episode = first
+        if first:
+            restore_reward(env, run_dir)
         with recorded_episodes(cfg, env, writer, first, hyperparameters) as (recorder, logger):
             # 5. the loop
             if cls.drives_env:

@@ -33,6 +33,9 @@ class Agent(ABC):
     """False for agents with nothing to learn (Random): no checkpoints, no model to save."""
     drives_env: ClassVar[bool] = False
     """True for agents that step the environment themselves in :meth:`learn` (Stable-Baselines3)."""
+    uses_action_mask: ClassVar[bool] = False
+    """True for agents whose :meth:`predict` takes ``action_mask`` (int8 per action, 1 = a correct event in the
+    current state): they know the state machine, as the learning agents have to find it out."""
 
     def __init__(self, observation_space: gym.Space, action_space: gym.Space, *, seed: int,
                  hyperparameters: dict | None = None):
@@ -49,6 +52,18 @@ class Agent(ABC):
                 deterministic: bool = False) -> tuple[int, Any]:
         """The action for ``observation``; ``state`` is what the previous call returned (None at the start),
         ``episode_start`` True on the first step of an episode."""
+
+    def act(self, observation: np.ndarray, state: Any, episode_start: bool, *, deterministic: bool,
+            action_mask: np.ndarray) -> tuple[int, Any]:
+        """:meth:`predict`, handed the action mask when the agent uses it: what the loops call."""
+        if self.uses_action_mask:
+            return self.predict(observation, state, episode_start, deterministic=deterministic,
+                                action_mask=action_mask)
+        return self.predict(observation, state, episode_start, deterministic=deterministic)
+
+    def action_values(self, observation: np.ndarray, state: Any, episode_start: bool) -> tuple[np.ndarray, Any]:
+        """(one value per action, the next ``state``), for the softmax evaluation policy."""
+        raise NotImplementedError(f"{type(self).__name__} has no action values to take a softmax over")
 
     def observe(self, state: Any, action: int, reward: float, next_observation: np.ndarray,
                 terminated: bool, truncated: bool, info: dict) -> dict[str, float]:

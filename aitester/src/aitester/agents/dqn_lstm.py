@@ -172,6 +172,10 @@ class DQNLSTMAgent(Agent):
             return int(self.rng.integers(self.n_actions)), sequence
         return int(np.argmax(self.q_values(sequence))), sequence
 
+    def action_values(self, observation, state, episode_start):
+        sequence = self._sequence(observation, state, episode_start)
+        return self.q_values(sequence), sequence
+
     def observe(self, state, action, reward, next_observation, terminated, truncated, info) -> dict[str, float]:
         next_sequence = self._sequence(next_observation, state, False)
         self.memory.add(state, action, reward, next_sequence, terminated)
