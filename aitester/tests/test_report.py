@@ -1,6 +1,7 @@
 """The report of a synthetic experiment written through RunWriter: every table row checked against hand counts."""
 from __future__ import annotations
 
+import shutil
 from collections import Counter
 
 import pytest
@@ -132,3 +133,17 @@ def test_a_constraint_undefined_in_every_sample_of_its_states_is_not_evaluated(t
     # C1 (Takeoff) is defined in the second take-off sample; C3 (every state) in no sample; C2 (Hover) never applies.
     assert report.coverage(run)["constraints evaluated"] == (1, 3)
     assert report.sample_tally(run)["Takeoff"] == report.StateTally(2, Counter(), Counter(C1=1, C3=2))
+
+
+def test_the_testing_budget_counts_training_and_evaluation_together(tmp_path):
+    exp = experiment(tmp_path)
+    shutil.rmtree(exp / "aitester-train")
+    # AITester's training found (Takeoff, C1), also found in evaluation, and (Takeoff, C4), found only here.
+    write_run(exp / "aitester-train", tmp_path, "train", "dqn_lstm",
+              [[ARM, ("takeoff", "Armed", "Takeoff", True, [["C1"], ["C4"]])], [ARM]])
+    budget = section(report.write_report(exp, mar_window=2).read_text(), "## Testing budget")
+    assert "| AITester | aitester-train | 2 | 2 | 2 | 2 |" in budget
+    assert "| AITester | aitester-eval | 3 | 5 | 3 | 10 |" in budget
+    assert "| AITester | whole budget | 5 | 6 | 4 | 12 |" in budget
+    assert "| Random | random-train | 4 | 0 | 0 | 0 |" in budget
+    assert "| Random | whole budget | 7 | 1 | 1 | 3 |" in budget

@@ -74,6 +74,12 @@ def test_fault_discovery_is_the_first_episode_violating_its_constraints(seeds_di
         assert any(c is not None for c in cells), f"seed {k}: the toy's OVERCLIMB should show somewhere"
         row = " | ".join("not found" if c is None else str(c) for c in cells)
         assert f"| {k} | OVERCLIMB | {row} |" in text
+    found = {name: sum(any(fault_found_after(read_run(out / f"seed-{k}" / p), ("C1",)) for p in phases)
+                       for k in (3, 8))
+             for name, phases in (("AITester", ("aitester-train", "aitester-eval")),
+                                  ("Random", ("random-train", "random-eval")))}
+    assert f"| OVERCLIMB | {found['AITester']}/2 seeds | {found['Random']}/2 seeds |" in text
+    assert "| NEVER | 0/2 seeds | 0/2 seeds |" in text
 
 
 def test_paired_comparison_is_wilcoxon_and_cliff():

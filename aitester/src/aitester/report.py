@@ -16,6 +16,9 @@ violation (the shortest path that produced it). What it contains, and where each
   one, over the episodes both have).
 - **MAR** of the training returns (window ``min(n, episodes)``, the paper's n = 350 and the curve's n) and the
   training curve (:mod:`aitester.report_plots`): ``episodes.csv``.
+- **Testing budget**: per approach, the distinct (state, constraint) violations, distinct constraints, failing
+  samples and seeded faults found in training, in evaluation and over both together (every training episode is
+  a test execution): ``samples.csv`` and ``episodes.csv``.
 - **Coverage** of the model's states, transitions and constraints (from the ``model_info`` describe() dict in
   the run configuration): ``steps.csv`` and ``samples.csv``.
 - **Time to first violation** in episodes and wall seconds (the sum of the durations ``t_wall`` of the episodes
@@ -44,7 +47,7 @@ from aitester.export import export_test
 from aitester.report_html import write_html
 from aitester.results import Run, read_run, resolve_input_path
 
-__all__ = ["PHASES", "ShortestViolation", "StateTally", "coverage", "fault_discovery_cell", "first_violation",
+__all__ = ["PHASES", "ShortestViolation", "StateTally", "budget_violations", "coverage", "fault_discovery_cell", "first_violation",
            "load_phases", "machine_usage", "path_edges", "sample_tally", "seeds_spread", "shortest_violations",
            "violations_by_state", "write_report"]
 
@@ -216,10 +219,22 @@ def _constraint_files(config: dict, meta: dict) -> str:
     return ", ".join(f"`{f}` (sha256 `{digests.get(f)}`)" for f in files)
 
 
+def _reward_and_policy(config: dict) -> str:
+    """The run's reward (runs recorded before ``reward`` existed paid Eq. 1) and, for an evaluation, how it
+    picked its actions (before ``eval_policy`` existed: greedily)."""
+    settings = config.get("reward_settings") or {"name": config.get("reward", "paper")}
+    text = f"reward `{json.dumps(settings, sort_keys=True)}`"
+    if config.get("phase") == "eval":
+        policy = config.get("eval_policy", "greedy")
+        detail = {"epsilon": f" (epsilon {config.get('eval_epsilon')})",
+                  "softmax": f" (temperature {config.get('eval_temperature')})"}.get(policy, "")
+        text += f", evaluation policy {policy}{detail}"
+    return text
+
+
 def _configuration(experiment: dict | None, phases: dict[str, Run]) -> list[str]:
     lines = ["## Configuration", ""]
-    keys = ("agent", "seed", "episodes", "faults", "vehicle", "window", "sample_period", "max_episode_steps",
-            "reward", "eval_policy")
+    keys = ("agent", "seed", "episodes", "faults", "vehicle", "window", "sample_period", "max_episode_steps")
     rows = []
     for phase, run in phases.items():
         c = run.config
@@ -230,7 +245,7 @@ def _configuration(experiment: dict | None, phases: dict[str, Run]) -> list[str]
         c = run.config
         lines.append(f"- `{phase}`: model `{c.get('model')}` (sha256 `{run.meta.get('sha256', {}).get('model')}`),"
                      f" constraints {_constraint_files(c, run.meta)}, started {run.meta.get('started')}, "
-                     f"resumed {len(run.meta.get('resumed', []))} time(s); hyperparameters "
+                     f"resumed {len(run.meta.get('resumed', []))} time(s); {_reward_and_policy(c)}; hyperparameters "
                      f"`{json.dumps(c.get('hyperparameters', {}), sort_keys=True)}`; versions "
                      f"`{json.dumps(run.meta.get('versions', {}), sort_keys=True)}`")
     if experiment is not None:
@@ -257,6 +272,45 @@ def _rq1(phases: dict[str, Run], pair: tuple[str, str], title: str) -> list[str]
         lines.append(f"- {plots.label(p)}: {len(distinct)} distinct constraints violated in any state"
                      f"{': ' + ', '.join(sorted(distinct)) if distinct else ''}.")
     return lines + [""]
+
+
+APPROACHES = {"AITester": ("aitester-train", "aitester-eval"), "Random": ("random-train", "random-eval")}
+
+
+def budget_violations(runs: Iterable[Run]) -> tuple[frozenset[tuple[str, str]], int]:
+    """(distinct (state, constraint) violations, failing samples) over ``runs`` together."""
+    pairs: set[tuple[str, str]] = set()
+    failing = 0
+    for run in runs:
+        for state, (count, constraints) in violations_by_state(run).items():
+            pairs.update((state, c) for c in constraints)
+            failing += count
+    return frozenset(pairs), failing
+
+
+def _budget_section(experiment: dict | None, phases: dict[str, Run]) -> list[str]:
+    """In testing every training episode is a test execution too: what each approach found per phase and over
+    its whole budget (training and evaluation together)."""
+    present = {name: [p for p in pair if p in phases] for name, pair in APPROACHES.items()}
+    present = {name: found for name, found in present.items() if found}
+    if not present:
+        return []
+    model = (experiment or {}).get("model") or next(iter(phases.values())).config.get("model")
+    table = fault_constraints(model) if model else {}
+    faults = [f for f in (experiment or {}).get("faults") or [] if f in table]
+    rows = []
+    for name, found in present.items():
+        for what, runs in [(p, [phases[p]]) for p in found] + [("whole budget", [phases[p] for p in found])]:
+            pairs, failing = budget_violations(runs)
+            found_faults = [f for f in faults if any(fault_found_after(r, table[f]) for r in runs)]
+            rows.append([name, what, sum(len(r.episodes) for r in runs), len(pairs), len({c for _, c in pairs}),
+                         failing] + ([f"{len(found_faults)}/{len(faults)}"] if faults else []))
+    return ["## Testing budget: training and evaluation together", "",
+            "Every training episode flies the system under test too, so each approach's test executions are its "
+            "training and its evaluation episodes: what each phase found, and the whole budget (the union of "
+            "the pairs and constraints, the sum of the failing samples).", ""] + _table(
+        ["approach", "phase", "episodes", "distinct (state, constraint) violations", "distinct constraints",
+         "OCL violations (failing samples)"] + (["seeded faults found"] if faults else []), rows)
 
 
 def _rq2(phases: dict[str, Run], pair: tuple[str, str], title: str) -> tuple[list[str], dict[str, list[float]]]:
@@ -479,6 +533,7 @@ def write_report(path: Path | str, *, mar_window: int | None = None) -> Path:
         (("aitester-eval", "random-eval"), "Evaluation"), (("aitester-train", "random-train"), "Training")]
     for pair, title in pairs:
         lines += _rq1(phases, pair, title)
+    lines += _budget_section(experiment, phases)
     lines += _violations_plot(phases, pairs, out)
     lines += _machine_section(phases, pairs, out)
     lines += ["## RQ2: path diversity", ""] + _rq2_formula()
@@ -727,6 +782,10 @@ def write_seeds_report(path: Path | str, *, mar_window: int = plots.DEFAULT_CURV
         rows = [[f] + [fault_discovery_cell([r.faults[f].get(p) for r in results if f in r.faults], len(results))
                        for p in phase_names] for f in faults]
         lines += ["Pooled:", ""] + _table(["fault", *phase_names], rows)
+        rows = [[f] + [f"{sum(any(r.faults[f].get(p) is not None for p in pair) for r in results if f in r.faults)}"
+                       f"/{len(results)} seeds" for pair in APPROACHES.values()] for f in faults]
+        lines += ["Over each approach's whole testing budget (found in training or in evaluation):", ""]
+        lines += _table(["fault", *(f"{name} whole budget" for name in APPROACHES)], rows)
     lines += _seeds_plot(results, mar_window, out)
     report = out / "report.md"
     report.write_text("\n".join(lines), encoding="utf-8")
