@@ -127,7 +127,7 @@ public final class Cli implements Runnable {
         boolean json;
 
         @Option(names = "--per-sample", paramLabel = "FILE",
-                description = "also write every sample's verdicts to FILE: JSON if it ends in .json, else CSV")
+                description = "also write every sample's verdicts and margins to FILE: JSON if it ends in .json, else CSV")
         @Nullable Path perSample;
 
         @Option(names = "--margins", description = "also print each constraint's smallest margin per state and the"
