@@ -9,7 +9,8 @@
 # two shared cores for everything): not part of ./build.sh test. It works in a git worktree of HEAD
 # ($MUTATION_WORKTREE, default ../uast-mutation beside the checkout), so that neither Maven's target/ nor
 # mutmut's mutants/ touch the checkout others build in; uncommitted changes are not measured.
-# Narrow a run with AITESTER_MUTATE / UAV_COMMANDS_MUTATE (space-separated files under src/).
+# Narrow a run with AITESTER_MUTATE / UAV_COMMANDS_MUTATE (space-separated files under src/) and the tests run
+# on the mutants with AITESTER_TESTS / UAV_COMMANDS_TESTS.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -19,6 +20,8 @@ PARTS=("$@")
 [ ${#PARTS[@]} -gt 0 ] || PARTS=(java aitester uav-commands)
 AITESTER_MUTATE=${AITESTER_MUTATE:-"aitester/env.py aitester/agents aitester/stats.py aitester/report.py aitester/results.py"}
 UAV_COMMANDS_MUTATE=${UAV_COMMANDS_MUTATE:-"uav_commands/commands.py uav_commands/observer.py"}
+AITESTER_TESTS=${AITESTER_TESTS:-"tests/test_env.py tests/test_agents.py tests/test_dqn_learning.py tests/test_checkpoints.py tests/test_stats.py tests/test_report.py tests/test_report_seeds.py tests/test_results.py"}
+UAV_COMMANDS_TESTS=${UAV_COMMANDS_TESTS:-tests}
 
 if [ -d "$WORKTREE" ]; then
     git -C "$WORKTREE" checkout -q --detach "$(git rev-parse HEAD)"
@@ -63,7 +66,7 @@ path, files, tests = sys.argv[1], sys.argv[2].split(), sys.argv[3].split()
 text = open(path).read().split("\n[tool.mutmut]")[0]
 text += ("\n[tool.mutmut]\n"
          f"source_paths = {[f'src/{f}' for f in files]!r}\n"
-         'also_copy = ["src"]\n'
+         'also_copy = ["src", "README.md"]\n'
          f"pytest_add_cli_args_test_selection = {tests!r}\n"
          'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q"]\n')
 open(path, "w").write(text)
@@ -83,9 +86,8 @@ EOF
 for part in "${PARTS[@]}"; do
     case $part in
         java) java_scores ;;
-        aitester) python_scores aitester "$AITESTER_MUTATE" \
-            "tests/test_env.py tests/test_agents.py tests/test_dqn_learning.py tests/test_checkpoints.py tests/test_stats.py tests/test_report.py tests/test_report_seeds.py tests/test_results.py" ;;
-        uav-commands) python_scores uav-commands "$UAV_COMMANDS_MUTATE" "tests" ;;
+        aitester) python_scores aitester "$AITESTER_MUTATE" "$AITESTER_TESTS" ;;
+        uav-commands) python_scores uav-commands "$UAV_COMMANDS_MUTATE" "$UAV_COMMANDS_TESTS" ;;
         *) echo "unknown part $part (java, aitester, uav-commands)" >&2; exit 2 ;;
     esac
 done
