@@ -9,7 +9,7 @@ handler (Eclipse OCL, through :mod:`aitester.gateway`).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -29,10 +29,12 @@ EPISODE_OUTCOMES = ("goal", "crash", "truncated", "link_lost", "aborted")
 @dataclass(frozen=True)
 class SampleVerdict:
     """What the constraints said about one sample: an ``EvaluationResult`` without its evaluation time, so that
-    the same seed and actions give equal ``info`` dicts (Gymnasium's determinism check compares them)."""
+    the same seed and actions give equal ``info`` dicts (Gymnasium's determinism check compares them). ``margins``
+    are the signed margins by constraint id (docs/INTERFACES.md, "Margins"); samples.csv records them."""
 
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
+    margins: Mapping[str, float | None] = field(default_factory=dict)
 
 
 class UASTestEnv(gym.Env):
@@ -428,9 +430,10 @@ class UASTestEnv(gym.Env):
     def _verdict(self, result: Any, settling: bool) -> SampleVerdict:
         """A sample's verdict; while the entered state settles, without the constraints that name a state."""
         if not settling:
-            return SampleVerdict(tuple(result.failed), tuple(result.undefined))
+            return SampleVerdict(tuple(result.failed), tuple(result.undefined), dict(result.margins))
         return SampleVerdict(tuple(c for c in result.failed if c not in self._state_invariants),
-                             tuple(c for c in result.undefined if c not in self._state_invariants))
+                             tuple(c for c in result.undefined if c not in self._state_invariants),
+                             {c: m for c, m in result.margins.items() if c not in self._state_invariants})
 
     def describe_config(self) -> dict:
         """The environment's settings as the run configuration records them."""

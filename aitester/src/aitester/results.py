@@ -6,7 +6,9 @@ Layout of one run directory::
                   start time (and one entry per resume)
     steps.csv     episode,step,state,action,event,correct,next_state,reward,failed,undefined,outcome,t_vehicle,t_wall,
                   message,autopilot
-    samples.csv   episode,step,state,t_vehicle,failed,undefined,sample      (sample = one JSON object)
+    samples.csv   episode,step,state,t_vehicle,failed,undefined,sample,margins
+                  (sample = one JSON object of flight data; margins = one JSON object, constraint id -> signed
+                  margin or null, docs/INTERFACES.md "Margins"; files written before margins lack the column)
     episodes.csv  episode,return,length,outcome,path,unique_violations,n_unique,t_wall,seed
     paths.txt     <episode>\\t<state> > <state> > ...
     run.log       the log of the run while a RunWriter is open: the tool's warnings (and its INFO lines with
@@ -34,7 +36,7 @@ import json
 import logging
 import os
 import platform
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
@@ -65,7 +67,9 @@ STEPS_COLUMNS_BEFORE_MESSAGES = STEPS_COLUMNS[:-2]
 """The header of steps.csv in runs recorded before ``message`` and ``autopilot``: still read, and upgraded on
 resume."""
 STATUSTEXT_SEPARATOR = " | "
-SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample")
+SAMPLES_COLUMNS = ("episode", "step", "state", "t_vehicle", "failed", "undefined", "sample", "margins")
+SAMPLES_COLUMNS_BEFORE_MARGINS = SAMPLES_COLUMNS[:-1]
+"""The header of samples.csv in runs recorded before ``margins``: still read (no margins), and upgraded on resume."""
 EPISODES_COLUMNS = ("episode", "return", "length", "outcome", "path", "unique_violations", "n_unique", "t_wall",
                     "seed")
 
@@ -152,6 +156,7 @@ class SampleRecord:
     failed: tuple[str, ...]
     undefined: tuple[str, ...]
     sample: dict[str, float]
+    margins: dict[str, float | None] = field(default_factory=dict)
 
 
 def _join_ids(ids: Iterable[str]) -> str:
@@ -286,15 +291,18 @@ def _episode_from_row(path: Path, line: int, row: Mapping[str, str]) -> EpisodeR
 
 def _sample_from_row(path: Path, line: int, row: Mapping[str, str]) -> SampleRecord:
     p = lambda column, kind: _parse(path, line, SAMPLES_COLUMNS, row, column, kind)  # noqa: E731
-    try:
-        sample = json.loads(row["sample"])
-    except json.JSONDecodeError as e:
-        col = SAMPLES_COLUMNS.index("sample") + 1
-        raise RunFormatError(f"{path}:{line}:{col}: sample is not JSON: {e.msg}") from None
+    objects = {}
+    for column in ("sample", "margins"):
+        try:
+            objects[column] = json.loads(row.get(column) or "{}")
+        except json.JSONDecodeError as e:
+            col = SAMPLES_COLUMNS.index(column) + 1
+            raise RunFormatError(f"{path}:{line}:{col}: {column} is not JSON: {e.msg}") from None
     return SampleRecord(
         episode=p("episode", int), step=p("step", int), state=row["state"],
         t_vehicle=p("t_vehicle", float) if row["t_vehicle"] else None,
-        failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), sample=sample)
+        failed=_split_ids(row["failed"]), undefined=_split_ids(row["undefined"]), sample=objects["sample"],
+        margins=objects["margins"])
 
 
 class _AppendFile:
@@ -350,7 +358,8 @@ class RunWriter:
                 (self.run_dir / name).unlink(missing_ok=True)
             self.meta = self._new_meta(config)
             self._write_json(run_json, self.meta)
-        self._add_message_columns(self.run_dir / STEPS_CSV)
+        self._add_new_columns(self.run_dir / STEPS_CSV, STEPS_COLUMNS_BEFORE_MESSAGES, STEPS_COLUMNS)
+        self._add_new_columns(self.run_dir / SAMPLES_CSV, SAMPLES_COLUMNS_BEFORE_MARGINS, SAMPLES_COLUMNS)
         self._steps = _AppendFile(self.run_dir / STEPS_CSV, STEPS_COLUMNS)
         self._samples = _AppendFile(self.run_dir / SAMPLES_CSV, SAMPLES_COLUMNS)
         self._episodes = _AppendFile(self.run_dir / EPISODES_CSV, EPISODES_COLUMNS)
@@ -401,11 +410,12 @@ class RunWriter:
         return meta
 
     @classmethod
-    def _add_message_columns(cls, steps_csv: Path) -> None:
-        """A resumed run recorded before steps.csv had ``message`` and ``autopilot``: add them, empty."""
-        lines = _complete_lines(steps_csv)
-        if lines and tuple(next(csv.reader([lines[0]]))) == STEPS_COLUMNS_BEFORE_MESSAGES:
-            cls._rewrite(steps_csv, [",".join(STEPS_COLUMNS)] + [line + ",," for line in lines[1:]])
+    def _add_new_columns(cls, path: Path, older: Sequence[str], columns: Sequence[str]) -> None:
+        """A resumed run recorded before the file had its last columns (steps.csv ``message`` and ``autopilot``,
+        samples.csv ``margins``): add them, empty."""
+        lines = _complete_lines(path)
+        if lines and tuple(next(csv.reader([lines[0]]))) == tuple(older):
+            cls._rewrite(path, [",".join(columns)] + [line + "," * (len(columns) - len(older)) for line in lines[1:]])
 
     @staticmethod
     def _episode_of(line: str, path: Path) -> int | None:
@@ -461,8 +471,8 @@ class RunWriter:
                       results: Sequence[Any], *, t_vehicle: Sequence[float] | None = None) -> None:
         """Append one samples.csv row per evaluated sample of a step's window.
 
-        :param results: one EvaluationResult (or any object or mapping with ``failed`` and ``undefined``) per
-            sample.
+        :param results: one EvaluationResult (or any object or mapping with ``failed`` and ``undefined``, and
+            optionally ``margins``) per sample.
         :param t_vehicle: vehicle time of each sample; without it, a sample's own ``t_vehicle`` key is used.
         """
         if len(samples) != len(results):
@@ -475,9 +485,11 @@ class RunWriter:
         for i, (sample, result) in enumerate(zip(samples, results)):
             failed = result["failed"] if isinstance(result, Mapping) else result.failed
             undefined = result["undefined"] if isinstance(result, Mapping) else result.undefined
+            margins = result.get("margins", {}) if isinstance(result, Mapping) else getattr(result, "margins", {})
             t = t_vehicle[i] if t_vehicle is not None else sample.get("t_vehicle")
             rows.append((episode, step, state, "" if t is None else _number(t), _join_ids(failed),
-                         _join_ids(undefined), json.dumps(dict(sample), sort_keys=True, allow_nan=True)))
+                         _join_ids(undefined), json.dumps(dict(sample), sort_keys=True, allow_nan=True),
+                         json.dumps(dict(margins), allow_nan=True)))
         self._samples.write_rows(rows)
 
     def write_episode(self, record: EpisodeRecord) -> None:
@@ -525,7 +537,7 @@ class Run:
 
     def iter_samples(self) -> Iterator[SampleRecord]:
         path = self.run_dir / SAMPLES_CSV
-        for line, row in _rows(path, SAMPLES_COLUMNS):
+        for line, row in _rows(path, SAMPLES_COLUMNS, SAMPLES_COLUMNS_BEFORE_MARGINS):
             yield _sample_from_row(path, line, row)
 
     @property

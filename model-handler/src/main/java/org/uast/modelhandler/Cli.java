@@ -127,15 +127,19 @@ public final class Cli implements Runnable {
         boolean json;
 
         @Option(names = "--per-sample", paramLabel = "FILE",
-                description = "also write every sample's verdicts to FILE: JSON if it ends in .json, else CSV")
+                description = "also write every sample's verdicts and margins to FILE: JSON if it ends in .json, else CSV")
         @Nullable Path perSample;
+
+        @Option(names = "--margins", description = "also print each constraint's smallest margin per state and the"
+                + " line that reached it")
+        boolean margins;
 
         @CommandLine.ParentCommand
         Cli cli;
 
         @Override
         public Integer call() {
-            return EvalLog.run(system.open(), log, json, perSample, cli.out, d -> cli.err.println("warning " + d));
+            return EvalLog.run(system.open(), log, json, perSample, margins, cli.out, d -> cli.err.println("warning " + d));
         }
     }
 
@@ -168,6 +172,9 @@ public final class Cli implements Runnable {
         @Option(names = "--rebuild", description = "also time rebuilding the instance model per sample")
         boolean rebuild;
 
+        @Option(names = "--margins", description = "time verdicts with margins and verdicts alone, sample by sample")
+        boolean margins;
+
         @Option(names = "--seed", defaultValue = "1", description = "seed of the random samples (default ${DEFAULT-VALUE})")
         long seed;
 
@@ -176,7 +183,7 @@ public final class Cli implements Runnable {
 
         @Override
         public Integer call() {
-            return Bench.run(system.open(), system.constraints, samples, rebuild, seed, cli.out);
+            return Bench.run(system.open(), system.constraints, samples, rebuild, margins, seed, cli.out);
         }
     }
 

@@ -34,7 +34,8 @@ import org.jspecify.annotations.Nullable;
  * {@code eval-log}: the offline oracle. Reads a CSV of samples (RFC 4180 through Apache Commons CSV, UTF-8, an
  * optional byte-order mark; a {@code state} column, flight-data key columns, an optional {@code time} column; an
  * empty cell is a missing key) and prints, per state, the samples seen and how often each constraint failed or was
- * undefined; {@code --per-sample FILE} also writes each sample's verdict on each constraint.
+ * undefined; {@code --per-sample FILE} also writes each sample's verdict and margin on each constraint, and
+ * {@code --margins} prints each constraint's smallest margin per state ({@link MarginSummary}).
  */
 final class EvalLog {
     static final String STATE = "state";
@@ -53,15 +54,16 @@ final class EvalLog {
         }
     }
 
-    /** One evaluated sample: where it was read, its time cell as written, its state and its verdicts. */
-    private record Row(int line, @Nullable Double time, String state, Map<String, Verdict> verdicts) {
+    /** One evaluated sample: where it was read, its time cell as written, its state, its verdicts and margins. */
+    private record Row(int line, @Nullable Double time, String state, Map<String, Verdict> verdicts,
+            Map<String, @Nullable Double> margins) {
     }
 
     private EvalLog() {
     }
 
-    static int run(ModelHandler handler, Path log, boolean json, @Nullable Path perSample, PrintStream out,
-            Consumer<Diagnostic> warn) {
+    static int run(ModelHandler handler, Path log, boolean json, @Nullable Path perSample, boolean margins,
+            PrintStream out, Consumer<Diagnostic> warn) {
         String file = log.toString();
         String text = readUtf8(log);
         List<String> ids = handler.evaluator().constraints().stream().map(ConstraintEvaluator.Compiled::id).toList();
@@ -94,7 +96,14 @@ final class EvalLog {
         if (perSample != null) {
             writePerSample(perSample, rows, ids);
         }
-        printPerState(rows, json, out);
+        MarginSummary least = null;
+        if (margins) {
+            least = new MarginSummary();
+            for (Row r : rows) {
+                least.add(r.state(), r.line(), r.margins());
+            }
+        }
+        printPerState(rows, json, least, out);
         return 0;
     }
 
@@ -231,9 +240,9 @@ final class EvalLog {
             }
         }
         String state = record.get(stateCol).strip();
-        ConstraintEvaluator.Result r;
+        ConstraintEvaluator.MarginResult evaluated;
         try {
-            r = handler.evaluator().evaluate(state, sample);
+            evaluated = handler.evaluator().evaluateMargins(state, sample);
         } catch (ModelException e) {
             Diagnostic d = e.diagnostics().get(0);
             throw new ModelException(Diagnostic.error(file, line, where[stateCol + 1], d.message(), d.element()));
@@ -241,12 +250,13 @@ final class EvalLog {
         Set<String> applicable = handler.evaluator().constraints().stream()
                 .filter(c -> c.states().isEmpty() || c.states().contains(state)).map(ConstraintEvaluator.Compiled::id)
                 .collect(java.util.stream.Collectors.toSet());
+        ConstraintEvaluator.Result r = evaluated.verdicts();
         Map<String, Verdict> verdicts = new LinkedHashMap<>();
         for (String id : ids) {
             verdicts.put(id, r.failed().contains(id) ? Verdict.FAILED : r.undefined().contains(id) ? Verdict.UNDEFINED
                     : applicable.contains(id) ? Verdict.OK : Verdict.NOT_APPLICABLE);
         }
-        return new Row(line, time, state, verdicts);
+        return new Row(line, time, state, verdicts, evaluated.margins());
     }
 
     /** A constraint that applied to some samples and was undefined on every one of them checks nothing. */
@@ -261,7 +271,10 @@ final class EvalLog {
         }
     }
 
-    /** Each sample's verdicts: CSV ({@code line,time,state,<id>...}) or, for a {@code .json} file, a JSON array. */
+    /**
+     * Each sample's verdicts and margins: CSV ({@code line,time,state,<id>...,<id>.margin...}, a margin cell empty
+     * where the constraint is undefined or does not apply) or, for a {@code .json} file, a JSON array.
+     */
     private static void writePerSample(Path target, List<Row> rows, List<String> ids) {
         try (Writer w = Files.newBufferedWriter(target, StandardCharsets.UTF_8)) {
             if (target.getFileName().toString().toLowerCase(java.util.Locale.ROOT).endsWith(".json")) {
@@ -273,6 +286,8 @@ final class EvalLog {
                     n.put("state", r.state());
                     ObjectNode verdicts = n.putObject("verdicts");
                     r.verdicts().forEach((id, v) -> verdicts.put(id, v.text));
+                    ObjectNode margins = n.putObject("margins");
+                    r.margins().forEach(margins::put);
                 }
                 w.write(array.toPrettyString());
                 w.write("\n");
@@ -280,11 +295,13 @@ final class EvalLog {
             }
             List<String> columns = new ArrayList<>(List.of("line", TIME, STATE));
             columns.addAll(ids);
+            ids.forEach(id -> columns.add(id + ".margin"));
             try (CSVPrinter csv = new CSVPrinter(w, CSVFormat.RFC4180.builder().setRecordSeparator("\n").get())) {
                 csv.printRecord(columns);
                 for (Row r : rows) {
                     List<Object> cells = new ArrayList<>(List.of(r.line(), r.time() == null ? "" : r.time(), r.state()));
                     r.verdicts().values().forEach(v -> cells.add(v.text));
+                    ids.forEach(id -> cells.add(r.margins().get(id) == null ? "" : r.margins().get(id)));
                     csv.printRecord(cells);
                 }
             }
@@ -294,8 +311,11 @@ final class EvalLog {
         }
     }
 
-    /** Per state: samples seen and, per constraint, how many failed and how many were undefined. */
-    private static void printPerState(List<Row> rows, boolean json, PrintStream out) {
+    /**
+     * Per state: samples seen and, per constraint, how many failed and how many were undefined; with {@code least},
+     * each constraint's smallest margin too.
+     */
+    private static void printPerState(List<Row> rows, boolean json, @Nullable MarginSummary least, PrintStream out) {
         Map<String, int[]> samples = new LinkedHashMap<>();
         Map<String, Map<String, int[]>> counts = new LinkedHashMap<>();
         for (Row r : rows) {
@@ -325,6 +345,9 @@ final class EvalLog {
                         undefined.put(id, c[1]);
                     }
                 });
+                if (least != null) {
+                    row.set("min_margins", least.json(e.getKey()));
+                }
             }
             out.println(array.toPrettyString());
             return;
@@ -343,6 +366,10 @@ final class EvalLog {
             });
             out.println(String.format("%-30s %8d  %s%s", e.getKey(), e.getValue()[0], failed.isEmpty() ? "-" : String.join(" ", failed),
                     undefined.isEmpty() ? "" : " / undefined " + String.join(" ", undefined)));
+        }
+        if (least != null) {
+            out.println();
+            least.print(out);
         }
     }
 

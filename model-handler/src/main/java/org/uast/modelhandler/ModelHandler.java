@@ -19,7 +19,7 @@ import org.jspecify.annotations.Nullable;
  *
  * <pre>{@code
  * ModelHandler h = ModelHandler.open(Path.of("ArduCopter.uml"), List.of(Path.of("ArduCopter.ocl")));
- * String result = h.evaluate("TakeOff", "{\"UAV.thrust\": 0.5}");   // {"failed":[...],"undefined":[...],"micros":..}
+ * String result = h.evaluate("TakeOff", "{\"UAV.thrust\": 0.5}");   // {"failed":[...],"undefined":[...],"micros":..,"margins":{..}}
  * }</pre>
  *
  * Not thread-safe: the instance model is filled in place, so the gateway runs one call at a time.
@@ -150,7 +150,7 @@ public final class ModelHandler {
     }
 
     public String evaluate(String state, String sampleJson) {
-        return resultJson(evaluator.evaluate(given(state, "state"), sample(sampleJson, "sample")));
+        return resultNode(evaluator.evaluateMargins(given(state, "state"), sample(sampleJson, "sample"))).toString();
     }
 
     /** A request argument that must be given (py4j passes Python's None as null). */
@@ -170,7 +170,7 @@ public final class ModelHandler {
         int i = 0;
         for (JsonNode node : array) {
             String where = "samples[" + i++ + "]";
-            out.add(resultNode(evaluator.evaluate(given(state, "state"), sample(node, where))));
+            out.add(resultNode(evaluator.evaluateMargins(given(state, "state"), sample(node, where))));
         }
         return out.toString();
     }
@@ -255,15 +255,19 @@ public final class ModelHandler {
         return out;
     }
 
-    static String resultJson(ConstraintEvaluator.Result r) {
-        return resultNode(r).toString();
-    }
-
     static ObjectNode resultNode(ConstraintEvaluator.Result r) {
         ObjectNode n = JSON.createObjectNode();
         r.failed().forEach(n.putArray("failed")::add);
         r.undefined().forEach(n.putArray("undefined")::add);
         n.put("micros", r.micros());
+        return n;
+    }
+
+    /** The verdicts, then {@code "margins"}: each applicable constraint's signed margin, null where undefined. */
+    static ObjectNode resultNode(ConstraintEvaluator.MarginResult r) {
+        ObjectNode n = resultNode(r.verdicts());
+        ObjectNode margins = n.putObject("margins");
+        r.margins().forEach(margins::put);
         return n;
     }
 

@@ -58,8 +58,15 @@ class EvalLogTest {
         assertEquals(new Run(0, String.format("%-30s %8s  %s%n", "state", "samples", "violated constraints (samples) / undefined")
                 + String.format("%-30s %8d  %s%n", "Flying_Fast", 2, "fast(1)")
                 + String.format("%-30s %8d  %s%n", "Idle", 1, "- / undefined bounded(1)"), ""), run);
-        assertEquals("line,time,state,fast,bounded\n2,0.5,Flying_Fast,ok,ok\n3,1.0,Flying_Fast,failed,ok\n"
-                + "4,1.5,Idle,n/a,undefined\n", Files.readString(perSample));
+        List<String[]> rows = Files.readString(perSample).lines().map(l -> l.split(",", -1)).toList();
+        assertEquals("line,time,state,fast,bounded|2,0.5,Flying_Fast,ok,ok|3,1.0,Flying_Fast,failed,ok|"
+                + "4,1.5,Idle,n/a,undefined", String.join("|", rows.stream().map(r -> String.join(",", List.of(r).subList(0, 5))).toList()));
+        // Margins: airspeed's bounds 10 and 100 span 90; empty where n/a or undefined.
+        assertEquals(List.of("fast.margin", "bounded.margin"), List.of(rows.get(0)).subList(5, 7));
+        assertEquals(2.5 / 90, Double.parseDouble(rows.get(1)[5]), 1e-12);
+        assertEquals(87.5 / 90, Double.parseDouble(rows.get(1)[6]), 1e-12);
+        assertEquals(-7.0 / 90, Double.parseDouble(rows.get(2)[5]), 1e-12);
+        assertEquals(List.of("", ""), List.of(rows.get(3)).subList(5, 7));
     }
 
     @Test
@@ -67,8 +74,12 @@ class EvalLogTest {
         Path log = csv("flight.csv", "state,UAV.airspeed\nFlying_Fast,3\n");
         Path perSample = dir.resolve("verdicts.json");
         assertEquals(0, evalLog(log, "--per-sample", perSample.toString()).code());
+        var written = ModelHandler.JSON.readTree(Files.readString(perSample));
+        var margins = ((com.fasterxml.jackson.databind.node.ObjectNode) written.get(0)).remove("margins");
         assertEquals("[{\"line\":2,\"time\":null,\"state\":\"Flying_Fast\",\"verdicts\":{\"fast\":\"failed\",\"bounded\":\"ok\"}}]",
-                ModelHandler.JSON.readTree(Files.readString(perSample)).toString());
+                written.toString());
+        assertEquals(-7.0 / 90, margins.get("fast").asDouble(), 1e-12, "(3 - 10) / 90");
+        assertEquals(97.0 / 90, margins.get("bounded").asDouble(), 1e-12);
     }
 
     @Test
