@@ -11,6 +11,8 @@ speed-ups when ARDUPILOT_SITL (copter) or ARDUPILOT_SITL_PLANE (plane) is set.
 (SITL has no "as fast as possible" setting; that speed-up is beyond what it reaches). Every phase waits on
 vehicle time (the newest time_boot_ms); wall time is only measured. Last line: ``realtime_factor=<n>``, the
 embedded simulator's vehicle seconds per wall second while flying at speed-up 0 (else at the last speed-up).
+``vehicle_s_per_cpu_s`` is the vehicle seconds from armable to the end per CPU second of the simulator's process:
+on a loaded machine the wall-time figures measure the load, this one the simulator.
 """
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ import time
 from dataclasses import dataclass
 
 import dronekit
+import psutil
 from dronekit import VehicleMode
 from uav_commands.vehicles import DEFAULT_HOME, EmbeddedVehicle, SitlVehicle
 
@@ -157,8 +160,9 @@ def fly_plane(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) ->
 FLIGHTS = {"copter": fly_copter, "plane": fly_plane}
 
 
-def measure(label: str, start, stop, connection: str, seconds: float, kind: str) -> dict[str, float]:
-    """Launch (``start``), connect DroneKit, wait armable, fly; figures of one configuration."""
+def measure(label: str, start, stop, connection: str, seconds: float, kind: str, pid) -> dict[str, float]:
+    """Launch (``start``), connect DroneKit, wait armable, fly; figures of one configuration. ``pid()``: the
+    vehicle's process id once started."""
     w0 = time.monotonic()
     start()
     try:
@@ -172,7 +176,10 @@ def measure(label: str, start, stop, connection: str, seconds: float, kind: str)
                 raise RuntimeError(f"{label}: not armable after {armable.vehicle_s:.0f} vehicle s")
             figures = {"launch_s": launched, "launch_to_armable_s": time.monotonic() - w0,
                        "armable_at_vehicle_s": clock.now}
+            process = psutil.Process(pid())
+            cpu0, t0 = sum(process.cpu_times()[:2]), clock.now
             phases = FLIGHTS[kind](vehicle, clock, seconds)
+            figures["vehicle_s_per_cpu_s"] = (clock.now - t0) / max(sum(process.cpu_times()[:2]) - cpu0, 1e-9)
         finally:
             vehicle.close()
     finally:
@@ -232,7 +239,8 @@ def main() -> int:
                               vehicle=kind)
         print(f"config: vehicle=uav-sim --vehicle {kind} instance={instance} speedup={speedup:g} lockstep=off "
               f"seed={args.seed} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
-        figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind)
+        figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind,
+                          lambda: sim.process.pid)
         report(f"uav-sim speedup={speedup:g}", figures)
         flying_rtf[speedup] = figures["flying_rtf"]
         if not sitl:
@@ -248,7 +256,8 @@ def main() -> int:
         print(f"config: vehicle=ardupilot-sitl binary={sitl} instance={sitl_instance} speedup={sitl_speedup:g} "
               f"model={sitl_model} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
         report(f"ardupilot-sitl speedup={sitl_speedup:g}",
-               measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds, kind))
+               measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds, kind,
+                       lambda: vehicle.process.pid))
     print(f"realtime_factor={flying_rtf.get(0.0, flying_rtf[args.speedup[-1]]):.1f}")
     return 0
 

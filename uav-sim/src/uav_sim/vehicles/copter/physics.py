@@ -68,12 +68,13 @@ class Airframe:
         self.r20 = 2 * (x * z - w * y)
         self.r21 = 2 * (y * z + w * x)
         self.r22 = 1 - 2 * (x * x + y * y)
+        # once per rotation: the controllers, the rangefinder and the telemetry all read the angles every step
+        self._euler = (math.atan2(self.r21, self.r22), math.asin(max(-1.0, min(1.0, -self.r20))),
+                       math.atan2(self.r10, self.r00))
 
     def euler(self) -> tuple[float, float, float]:
-        roll = math.atan2(self.r21, self.r22)
-        pitch = math.asin(max(-1.0, min(1.0, -self.r20)))
-        yaw = math.atan2(self.r10, self.r00)
-        return roll, pitch, yaw
+        """Roll, pitch, yaw (rad) of the current attitude."""
+        return self._euler
 
     def total_motor_output(self) -> float:
         m = self.motor

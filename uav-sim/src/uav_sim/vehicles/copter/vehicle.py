@@ -14,7 +14,7 @@ from uav_sim.params import ParamStore
 from uav_sim.vehicles.base import (COMMON_SENSORS, SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO,
                                    SEVERITY_WARNING, Vehicle, rc_stick)
 from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
-from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
+from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST, DeepFaults
 from uav_sim.vehicles.copter.params import copter_params
 from uav_sim.vehicles.copter.physics import CURRENT_AVIONICS, Airframe, battery_current
 from uav_sim.world import DT, GRAVITY, Battery, Home
@@ -69,6 +69,7 @@ class Copter(Vehicle):
         self.pos = PositionController(self.gains)
         self.air = Airframe()
         self.battery = Battery(CURRENT_AVIONICS)
+        self.deep = DeepFaults()
         self.reboot()
 
     # ---------------------------------------------------------------------------------------------------
@@ -77,7 +78,7 @@ class Copter(Vehicle):
         self._reboot_world()
         self.air.reset(math.radians(self.home.heading))
         self.att.reset(math.radians(self.home.heading))
-        self.battery.reset(self.params["SIM_BATT_CAP_AH"], self.params["SIM_BATT_VOLTAGE"])
+        self.battery.reset(self.params.values["SIM_BATT_CAP_AH"], self.params.values["SIM_BATT_VOLTAGE"])
         self.armed = False
         self.mode = STABILIZE
         self.land_complete = True
@@ -113,6 +114,7 @@ class Copter(Vehicle):
         self.flip_t = 0.0
         self.rf_stuck_reading = None
         self.glitch_n = 0.0
+        self.deep.reset()
         self.throttle_out = 0.0
         self.acc_up = 0.0
         self.accel_ef = (0.0, 0.0, 0.0)  # m/s/s NED, 1 Hz low-passed acceleration less gravity (land_accel_ef_filter)
@@ -120,8 +122,9 @@ class Copter(Vehicle):
 
     def on_params_changed(self) -> None:
         self.gains.load(self.params)
-        p = self.params
+        p = self.params.values
         self.fault = {name: p[f.param] >= 0.5 for name, f in FAULTS.items()}
+        self.deep.switch(self.fault)
         self.air.motor_health[0] = 0.55 if self.fault["MOTOR_WEAK"] else 1.0
         cap = p["SIM_BATT_CAP_AH"]
         self.battery.capacity_ah = cap * 0.15 if self.fault["BATT_CLIFF"] else cap
@@ -139,12 +142,14 @@ class Copter(Vehicle):
 
     def rangefinder(self) -> float:
         """Rangefinder reading in m (faults applied), clipped to its range."""
-        p = self.params
+        p = self.params.values
         roll, pitch, _ = self.air.euler()
         tilt = max(math.cos(roll) * math.cos(pitch), 0.1)
         d = max(0.0, -self.air.pd) / tilt + 0.1  # sensor 10 cm above the ground contact
         if self.fault["RNGFND_LIE"]:
             d = 0.5 * d + 3.0
+        if self.deep.on:
+            d = self.deep.rangefinder(d)
         if self.fault["RNGFND_STUCK"]:
             if self.rf_stuck_reading is None:
                 self.rf_stuck_reading = d
@@ -154,7 +159,7 @@ class Copter(Vehicle):
     # -- commands --------------------------------------------------------------------------------------
     def arming_failure(self, force: bool = False) -> str | None:
         """Why arming is refused now (ArduCopter's check text, without its "Arm: "/"PreArm: " prefix)."""
-        p = self.params
+        p = self.params.values
         if p["FRAME_CLASS"] != 1 or p["FRAME_TYPE"] != 1:
             return "Check firmware or FRAME_CLASS"  # AP_Arming_Copter: the motors of no other frame exist here
         if self.t < ATTITUDE_READY_AFTER:
@@ -340,7 +345,7 @@ class Copter(Vehicle):
 
     @property
     def battery_monitored(self) -> bool:
-        return self.params["BATT_MONITOR"] != 0
+        return self.params.values["BATT_MONITOR"] != 0
 
     @property
     def yaw_target(self) -> float:
@@ -355,7 +360,7 @@ class Copter(Vehicle):
     def _set_yaw_mode(self, yaw: float | None, yaw_rate: float | None, travel: bool) -> None:
         if yaw is not None:
             self.auto_yaw, self.yaw_fixed = "fixed", self.att.yaw_target + wrap_pi(yaw - self.att.yaw_target)
-            self.yaw_slew = math.radians(self.params["ATC_SLEW_YAW"] * 0.01)
+            self.yaw_slew = math.radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
         elif yaw_rate is not None:
             self.auto_yaw, self.yaw_rate_cmd = "rate", yaw_rate
         elif travel:
@@ -384,7 +389,7 @@ class Copter(Vehicle):
             if self.throttle_out > 0.0:
                 keep_i = self.throttle_out - self.gains.hover
             self.pos.acc_i = keep_i
-        p = self.params
+        p = self.params.values
         if self.mode == RTL:
             self.rtl_stage, self.rtl_stage_t = "climb", self.t
             self.rtl_alt = max(a + p["RTL_CLIMB_MIN"] * CM, p["RTL_ALT"] * CM if p["RTL_ALT"] > 0 else a)
@@ -405,13 +410,15 @@ class Copter(Vehicle):
         self.t = (self.steps + 1) * DT
         self.steps += 1
         self._update_glitch()
+        if self.deep.on:
+            self.deep.update(self)
         roll, pitch, yaw = a.euler()
         if self.armed:
             motors = self._run_mode(roll, pitch, yaw)
         else:
             motors = self.att.idle(0.0)
             self.throttle_out = 0.0
-        p = self.params
+        p = self.params.values
         self.wind_vec = self.wind.update(self.t, p["SIM_WIND_SPD"], p["SIM_WIND_DIR"], p["SIM_WIND_TURB"],
                                          self.fault["GUST"])
         a.step(motors, *self.wind_vec)
@@ -449,7 +456,7 @@ class Copter(Vehicle):
 
     def _pilot_climb(self) -> float:
         """ALT_HOLD/LOITER/POSHOLD climb rate from the throttle stick, m/s."""
-        p = self.params
+        p = self.params.values
         dz = p["THR_DZ"]
         up = p["PILOT_SPEED_UP"] * CM
         dn = (p["PILOT_SPEED_DN"] or p["PILOT_SPEED_UP"]) * CM
@@ -459,7 +466,7 @@ class Copter(Vehicle):
         return up * clamp((v - dz) / (500.0 - dz), 0.0, 1.0) if v > 0 else -dn * clamp((-v - dz) / (500.0 - dz), 0.0, 1.0)
 
     def _pilot_yaw_rate(self) -> float:
-        return rc_stick(self.rc_in(4)) * math.radians(self.params["PILOT_Y_RATE"])
+        return rc_stick(self.rc_in(4)) * math.radians(self.params.values["PILOT_Y_RATE"])
 
     def _manual_throttle(self) -> float:
         t = self._throttle_stick()
@@ -476,8 +483,8 @@ class Copter(Vehicle):
         roll_t = pitch_t = 0.0
         throttle = None  # None = from the altitude controller
         flying = not self.land_complete
-        accel = self.params["WPNAV_ACCEL"] * CM
-        accel_z = self.params["WPNAV_ACCEL_Z"] * CM
+        accel = self.params.values["WPNAV_ACCEL"] * CM
+        accel_z = self.params.values["WPNAV_ACCEL_Z"] * CM
         if mode in MANUAL_THROTTLE:
             lim = g.angle_max
             roll_t = rc_stick(self.rc_in(1)) * lim
@@ -501,11 +508,11 @@ class Copter(Vehicle):
             yaw_rate = self._pilot_yaw_rate()
             flying = self._pilot_z(alt, climb)
         elif mode in (LOITER, POSHOLD):
-            speed = self.params["LOIT_SPEED"] * CM
+            speed = self.params.values["LOIT_SPEED"] * CM
             fwd = -rc_stick(self.rc_in(2)) * speed
             right = rc_stick(self.rc_in(1)) * speed
             cy, sy = math.cos(yaw), math.sin(yaw)
-            pc.shape_xy_vel(fwd * cy - right * sy, fwd * sy + right * cy, self.params["LOIT_BRK_ACCEL"] * CM * 2)
+            pc.shape_xy_vel(fwd * cy - right * sy, fwd * sy + right * cy, self.params.values["LOIT_BRK_ACCEL"] * CM * 2)
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
             yaw_rate = self._pilot_yaw_rate()
             flying = self._pilot_z(alt, climb)
@@ -545,6 +552,8 @@ class Copter(Vehicle):
             tilt_cos = math.cos(roll) * math.cos(pitch)
             throttle = pc.throttle(alt, climb, self.acc_up, tilt_cos, True)
         self.throttle_out = throttle
+        if self.deep.on:
+            roll_t, yaw_rate = self.deep.steer(self.t, roll_t, yaw_rate)
         p_t, q_t, r_t = self.att.rates_from_angles(roll_t, pitch_t, yaw_rate, yaw_hold, roll, pitch, yaw)
         return self.att.mix(throttle, p_t, q_t, r_t, a.p, a.q, a.r, not self.land_complete)
 
@@ -553,7 +562,7 @@ class Copter(Vehicle):
         rate = self._pilot_climb()
         if self.land_complete and rate <= 0.0:
             return False
-        self.pos.shape_z_rate(rate, self.params["PILOT_ACCEL_Z"] * CM)
+        self.pos.shape_z_rate(rate, self.params.values["PILOT_ACCEL_Z"] * CM)
         return True
 
     def _auto_yaw(self, yaw: float, travel_n: float, travel_e: float) -> tuple[float, bool]:
@@ -572,14 +581,14 @@ class Copter(Vehicle):
         if self.auto_yaw == "travel" and math.hypot(travel_n, travel_e) > 2.0:
             want = math.atan2(travel_e, travel_n)
             err = wrap_pi(want - self.att.yaw_target)
-            slew = math.radians(self.params["ATC_SLEW_YAW"] * 0.01)
+            slew = math.radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
             return clamp(err * 2.0, -slew, slew), True
         return 0.0, True
 
     def _run_guided(self, n, e, alt, vn, ve, climb, yaw, accel, accel_z):
         pc = self.pos
         flying = not self.land_complete
-        timeout = self.params["GUID_TIMEOUT"]
+        timeout = self.params.values["GUID_TIMEOUT"]
         travel_n = travel_e = 0.0
         if self.guided == "takeoff":
             pc.shape_xy_vel(0.0, 0.0, accel)
@@ -614,7 +623,7 @@ class Copter(Vehicle):
         return roll_t, pitch_t, yaw_rate, hold, None
 
     def _run_rtl(self, n, e, alt, yaw, accel, accel_z) -> float:
-        pc, p = self.pos, self.params
+        pc, p = self.pos, self.params.values
         speed = p["RTL_SPEED"] * CM or self.wp_speed
         if self.rtl_stage == "climb":
             pc.shape_xy_vel(0.0, 0.0, accel)
@@ -643,7 +652,7 @@ class Copter(Vehicle):
         return 0.0
 
     def _land_descent(self, alt: float) -> None:
-        p = self.params
+        p = self.params.values
         high = (p["LAND_SPEED_HIGH"] or p["WPNAV_SPEED_DN"]) * CM
         low = p["LAND_SPEED"] * CM
         height = self.rangefinder() if p["RNGFND1_TYPE"] else alt
@@ -651,7 +660,7 @@ class Copter(Vehicle):
         self.pos.shape_z_rate(-rate, p["WPNAV_ACCEL_Z"] * CM)
 
     def _run_circle(self, n: float, e: float, yaw: float) -> tuple[float, bool]:
-        p, pc = self.params, self.pos
+        p, pc = self.params.values, self.pos
         radius = p["CIRCLE_RADIUS"] * CM
         rate_max = math.radians(p["CIRCLE_RATE"])
         accel = p["WPNAV_ACCEL"] * CM
@@ -705,7 +714,7 @@ class Copter(Vehicle):
     def _crash_check(self, roll: float, pitch: float) -> None:
         """Copter::crash_check: leaning over 15 deg with an attitude error over 30 deg, slower than 10 m/s and
         accelerating less than 3 m/s/s, for 2 s, disarms (not in FLIP; ACRO is not modelled)."""
-        if self.land_complete or self.mode == FLIP or not self.params["FS_CRASH_CHECK"]:
+        if self.land_complete or self.mode == FLIP or not self.params.values["FS_CRASH_CHECK"]:
             self.crash_timer = 0.0
             return
         # each condition alone clears the count, so the one that usually holds (no attitude error) goes first
@@ -730,7 +739,7 @@ class Copter(Vehicle):
             self.disarm(checks=False)
 
     def _auto_disarm(self) -> None:
-        delay = self.params["DISARM_DELAY"]
+        delay = self.params.values["DISARM_DELAY"]
         if delay <= 0 or not self.land_complete:
             self.disarm_timer = 0.0
             return
@@ -743,7 +752,7 @@ class Copter(Vehicle):
 
     def _gcs_failsafe(self) -> None:
         """Copter::failsafe_gcs_check: no ground-station HEARTBEAT for FS_GCS_TIMEOUT s (once one was seen)."""
-        p = self.params
+        p = self.params.values
         if not p["FS_GCS_ENABLE"]:
             self.failsafe_gcs = False
             return
@@ -767,7 +776,7 @@ class Copter(Vehicle):
             self.set_mode(LAND)
 
     def _battery_failsafe(self) -> None:
-        p, b = self.params, self.battery
+        p, b = self.params.values, self.battery
         if not self.battery_monitored:
             return
         remaining_mah = p["BATT_CAPACITY"] - b.consumed_ah * 1000.0
