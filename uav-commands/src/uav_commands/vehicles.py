@@ -34,9 +34,9 @@ DEFAULT_HOME = (-35.363261, 149.165230, 584.0, 353.0)
 READY_LINE = re.compile(r"UAV-SIM READY (tcp:127\.0\.0\.1:\d+)")
 STOP_TIMEOUT = 10.0
 """Wall seconds a child gets to exit after SIGTERM before SIGKILL."""
-SITL_DEFAULT_SPEEDUP = 10.0
-"""SITL's ``--speedup`` unless told otherwise: the fastest at which the flight verbs' SITL tests pass on the
-2-core development machine (uav-commands/README.md, "ArduPilot SITL")."""
+SITL_DEFAULT_SPEEDUP = 5.0
+"""SITL's ``--speedup`` unless told otherwise: the fastest at which the flight verbs' SITL tests passed on the
+2-core development machine (uav-commands/README.md, "ArduPilot SITL speed")."""
 BASE_PORT = 5760
 """TCP port of instance 0; instance N adds 10 * N (ArduPilot SITL and uav-sim alike)."""
 SITL_CONTROL_PORT_OFFSET = 2
