@@ -22,12 +22,12 @@ log() { printf '[build.sh] %s\n' "$*" >&2; }
 # MAVEN_OPTS, not -D on the mvn line) keeps the output plain.
 export MAVEN_OPTS="${MAVEN_OPTS:+$MAVEN_OPTS }-Djansi.noreset=true"
 
-python_packages() { echo "$ROOT/uav-sim" "$ROOT/uav-commands" "$ROOT/aitester"; }
+python_packages() { echo "$ROOT/uav-sim" "$ROOT/uav-commands" "$ROOT/aitester" "$ROOT/gcs-cds"; }
 
 setup_python() {
     # Re-install only when a package's metadata changed: the install is editable, so code changes need nothing.
     local stamp="$VENV/.uast-stamp" want
-    want="$(cat "$ROOT"/uav-sim/pyproject.toml "$ROOT"/uav-commands/pyproject.toml "$ROOT"/aitester/pyproject.toml | sha256sum | cut -d' ' -f1)"
+    want="$(for p in $(python_packages); do cat "$p/pyproject.toml"; done | sha256sum | cut -d' ' -f1)"
     if [[ -f "$stamp" && "$(cat "$stamp")" == "$want" ]]; then
         return
     fi
@@ -41,8 +41,9 @@ setup_python() {
 }
 
 # Debian packages, each installed only when the program it provides is missing (program:package): Graphviz's
-# dot draws the report's state machines; chromium opens the HTML report in aitester/tests/test_report_html.py.
-debian_packages() { echo "dot:graphviz chromium:chromium"; }
+# dot draws the report's state machines; chromium opens the HTML report in aitester/tests/test_report_html.py
+# and renders the GCS-CDS display for its image oracle, whose digits tesseract reads.
+debian_packages() { echo "dot:graphviz chromium:chromium tesseract:tesseract-ocr"; }
 
 setup_debian() {
     local missing=() entry sudo=()
@@ -64,9 +65,29 @@ setup_java() {
     [[ -f "$JAR" ]] || { log "Maven did not produce $JAR"; exit 1; }
 }
 
+# The GCS-CDS display page (gcs-cds/web): npm ci when the lock file changed, vite build when a source did.
+setup_web() {
+    local web="$ROOT/gcs-cds/web" want
+    command -v npm >/dev/null || { log "Node.js with npm is required for gcs-cds/web"; exit 1; }
+    want="$(sha256sum "$web/package-lock.json" | cut -d' ' -f1)"
+    if [[ ! -f "$web/node_modules/.uast-stamp" || "$(cat "$web/node_modules/.uast-stamp")" != "$want" ]]; then
+        log "installing the display's npm packages"
+        (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+        echo "$want" >"$web/node_modules/.uast-stamp"
+    fi
+    want="$(cat "$web"/index.html "$web"/vite.config.js "$web"/src/* "$ROOT"/gcs-cds/src/gcs_cds/display.json \
+        "$web/package-lock.json" | sha256sum | cut -d' ' -f1)"
+    if [[ ! -f "$web/dist/.uast-stamp" || "$(cat "$web/dist/.uast-stamp")" != "$want" ]]; then
+        log "building the display page"
+        (cd "$web" && npm run --silent build -- --logLevel error)
+        echo "$want" >"$web/dist/.uast-stamp"
+    fi
+}
+
 build() {
     setup_debian
     setup_python
+    setup_web
     setup_java
 }
 
