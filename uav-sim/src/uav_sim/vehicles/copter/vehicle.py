@@ -14,7 +14,7 @@ from uav_sim.params import ParamStore
 from uav_sim.vehicles.base import (COMMON_SENSORS, SEVERITY_CRITICAL, SEVERITY_EMERGENCY, SEVERITY_INFO,
                                    SEVERITY_WARNING, Vehicle, rc_stick)
 from uav_sim.vehicles.copter.control import CM, AttitudeController, Gains, PositionController, accel_to_lean
-from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST
+from uav_sim.vehicles.copter.faults import BY_NAME as FAULTS, FAULTS as FAULT_LIST, DeepFaults
 from uav_sim.vehicles.copter.params import copter_params
 from uav_sim.vehicles.copter.physics import CURRENT_AVIONICS, Airframe, battery_current
 from uav_sim.world import DT, GRAVITY, Battery, Home
@@ -69,6 +69,7 @@ class Copter(Vehicle):
         self.pos = PositionController(self.gains)
         self.air = Airframe()
         self.battery = Battery(CURRENT_AVIONICS)
+        self.deep = DeepFaults()
         self.reboot()
 
     # ---------------------------------------------------------------------------------------------------
@@ -113,6 +114,7 @@ class Copter(Vehicle):
         self.flip_t = 0.0
         self.rf_stuck_reading = None
         self.glitch_n = 0.0
+        self.deep.reset()
         self.throttle_out = 0.0
         self.acc_up = 0.0
         self.accel_ef = (0.0, 0.0, 0.0)  # m/s/s NED, 1 Hz low-passed acceleration less gravity (land_accel_ef_filter)
@@ -122,6 +124,7 @@ class Copter(Vehicle):
         self.gains.load(self.params)
         p = self.params.values
         self.fault = {name: p[f.param] >= 0.5 for name, f in FAULTS.items()}
+        self.deep.switch(self.fault)
         self.air.motor_health[0] = 0.55 if self.fault["MOTOR_WEAK"] else 1.0
         cap = p["SIM_BATT_CAP_AH"]
         self.battery.capacity_ah = cap * 0.15 if self.fault["BATT_CLIFF"] else cap
@@ -145,6 +148,8 @@ class Copter(Vehicle):
         d = max(0.0, -self.air.pd) / tilt + 0.1  # sensor 10 cm above the ground contact
         if self.fault["RNGFND_LIE"]:
             d = 0.5 * d + 3.0
+        if self.deep.on:
+            d = self.deep.rangefinder(d)
         if self.fault["RNGFND_STUCK"]:
             if self.rf_stuck_reading is None:
                 self.rf_stuck_reading = d
@@ -405,6 +410,8 @@ class Copter(Vehicle):
         self.t = (self.steps + 1) * DT
         self.steps += 1
         self._update_glitch()
+        if self.deep.on:
+            self.deep.update(self)
         roll, pitch, yaw = a.euler()
         if self.armed:
             motors = self._run_mode(roll, pitch, yaw)
@@ -545,6 +552,8 @@ class Copter(Vehicle):
             tilt_cos = math.cos(roll) * math.cos(pitch)
             throttle = pc.throttle(alt, climb, self.acc_up, tilt_cos, True)
         self.throttle_out = throttle
+        if self.deep.on:
+            roll_t, yaw_rate, yaw_hold = self.deep.steer(self.t, roll_t, yaw_rate, yaw_hold)
         p_t, q_t, r_t = self.att.rates_from_angles(roll_t, pitch_t, yaw_rate, yaw_hold, roll, pitch, yaw)
         return self.att.mix(throttle, p_t, q_t, r_t, a.p, a.q, a.r, not self.land_complete)
 
