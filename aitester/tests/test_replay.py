@@ -42,6 +42,7 @@ class _Evaluation:
     failed: tuple[str, ...]
     undefined: tuple[str, ...] = ()
     micros: float = 1.0
+    margins: dict = field(default_factory=dict)
 
 
 class _Gateway:
