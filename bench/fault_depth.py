@@ -8,7 +8,7 @@ Two arms fly the same episodes (same run seed, so the same reset seeds and the s
 constraints that failed in it) to its ``--out`` file and continues after the last episode already there, so a
 run can be interrupted, resumed, and the two arms run side by side (one process each, on two cores).
 
-``--report FAULTS_FILE FREE_FILE`` prints per fault: the episodes both arms have flown, in how many of them the
+``--report FAULTS_FILE FREE_FILE`` prints per fault the faults arm had on: the episodes both arms have flown, in how many of them the
 fault was *found*, and the chance with its 95 % Wilson interval. A fault is found in an episode when one of the
 constraints faults.json lists for it fails in the episode with the faults on and does not fail in the same
 episode flown fault-free (so the fault, not the flight, broke it). The fault-free failure count of the listed
@@ -68,8 +68,8 @@ def fly(args) -> int:
                         obs, _, terminated, truncated, info = env.step(action)
                         failed.update(info["failed"])
                         start, finished, steps = False, terminated or truncated, steps + 1
-                    record = {"episode": episode, "outcome": info.get("episode_outcome"), "steps": steps,
-                              "failed": sorted(failed)}
+                    record = {"episode": episode, "faults": faults, "outcome": info.get("episode_outcome"),
+                              "steps": steps, "failed": sorted(failed)}
                     out.write(json.dumps(record) + "\n")
                     out.flush()
                     print(f"{args.arm} episode {episode}: {info.get('episode_outcome')}, "
@@ -95,7 +95,8 @@ def report(on_path: Path, off_path: Path) -> int:
     print(f"episodes flown by both arms: {n} ({on_path}, {off_path})")
     print(f"{'fault':24} {'found':>6} {'chance':>7} {'95% interval':>15} {'fault-free fails':>17}")
     chances = []
-    for fault in (f.name for f in DEEP_FAULTS):
+    switched = {f for e in both for f in on[e]["faults"]}
+    for fault in (f.name for f in DEEP_FAULTS if f.name in switched):
         listed = set(TABLE[fault]["constraints"])
         found = sum(1 for e in both if (set(on[e]["failed"]) - set(off[e]["failed"])) & listed)
         free = sum(1 for e in both if set(off[e]["failed"]) & listed)

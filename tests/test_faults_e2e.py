@@ -75,6 +75,7 @@ DEEP_FLIGHTS = {  # fault: (the shortest flight that triggers and exposes it, th
                              ["armUAV", "takeoff", "decreaseAlt", "moveForward", "holdPosition"]),
     "RNGFND_HIGH_DROPOUT": (HOLD + ["holdPosition", "startLoiter", "holdAlt"],
                             ["armUAV", "takeoff", "decreaseAlt", "holdPosition", "startLoiter", "holdAlt"]),
+    "BATT_VOLT_DRIFT": (CLIMB + ["moveForward"] * 5, CLIMB + ["moveForward"]),
 }
 
 

@@ -56,6 +56,8 @@ DEEP_FAULTS = (
           "POSHOLD 20 m or more from home and below 8 m: a 16 deg, 0.7 Hz roll oscillation"),
     Fault("RNGFND_HIGH_DROPOUT", "SIM_FLT_RF_HIGH",
           "after 10 s in all above 9 m: the rangefinder reads 30 % of the distance"),
+    Fault("BATT_VOLT_DRIFT", "SIM_FLT_BAT_VDR",
+          "once 3 % of BATT_CAPACITY is drawn: the measured voltage reads 2.5 V low"),
 )
 
 FAULTS = SHALLOW_FAULTS + DEEP_FAULTS
@@ -157,6 +159,13 @@ class DeepFaults:
         if "RNGFND_HIGH_DROPOUT" in self.on and self.high_s >= 10.0:
             return 0.3 * distance
         return distance
+
+    def voltage(self, v) -> float:
+        """The battery monitor's voltage (V) of copter ``v``, BATT_VOLT_DRIFT applied."""
+        drawn_mah = v.battery.consumed_ah * 1000.0
+        if "BATT_VOLT_DRIFT" in self.on and drawn_mah > 0.03 * v.params.values["BATT_CAPACITY"]:
+            return v.battery.voltage - 2.5
+        return v.battery.voltage
 
     def steer(self, t: float, roll_t: float, yaw_rate: float, yaw_hold: bool) -> tuple[float, float, bool]:
         """The roll target (rad), yaw-rate feed-forward (rad/s) and heading hold of the loop, the active faults

@@ -430,6 +430,8 @@ class Copter(Vehicle):
                          fe + k * (a.r10 * a.fx + a.r11 * a.fy + a.r12 * a.fz - fe),
                          fd + k * (world_fd + GRAVITY - fd))
         self.battery.step(battery_current(a.total_motor_output()), DT)
+        if self.deep.on:
+            self.battery.voltage = self.deep.voltage(self)
         if self.gcs_seen_t is not None:
             self._gcs_failsafe()
         if self.armed:
