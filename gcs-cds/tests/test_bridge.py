@@ -7,7 +7,8 @@ import urllib.error
 import urllib.request
 
 import pytest
-from uast_testsupport import first_free_instance
+from uast_testsupport import first_free_instance, start_flight
+from uav_commands import Outcome
 from uav_commands.vehicles import DEFAULT_HOME, EmbeddedVehicle
 
 from gcs_cds.bridge import MavlinkFeed
@@ -45,3 +46,30 @@ def test_the_embedded_plane_s_telemetry_reaches_the_instruments(bridge, browser)
     assert capture.displayed["Altimeter.altitude_ft"] == round(feed.last.altitude_msl_m * FT)
     assert capture.displayed["AirspeedIndicator.tape_kt"] == round(feed.last.airspeed_mps * KT)
     assert capture.displayed["TurnCoordinator.bank_deg"] == pytest.approx(feed.last.roll_deg, abs=1)
+
+
+@pytest.mark.e2e
+def test_a_banking_plane_is_shown_banking_left_at_its_airspeed_and_altitude(bridge, browser):
+    """The plane flown by uav-commands (lockstep: vehicle time stands still between verbs, so the last frame is
+    what the vehicle is doing while the display is read)."""
+    flight = start_flight(EmbeddedVehicle(instance=first_free_instance(range(60, 80)), speedup=0, seed=5,
+                                          vehicle="plane"))
+    try:
+        with DisplayOracle(bridge, browser=browser) as display, \
+                MavlinkFeed(bridge, flight.simulator.connection_string) as feed:
+            for event, window in (("Arm", 3.0), ("Takeoff", 30.0), ("TurnLeft", 6.0)):
+                result = flight.execute(event, window=window)
+                assert result.outcome is Outcome.DONE, (event, result.message)
+            time.sleep(1.0)  # the feed has read what the vehicle sent up to the pause
+            feed.stop()
+            display.wait_rendered(bridge.seq)
+            capture = display.read(feed.last)
+    finally:
+        flight.vehicle.close()
+        flight.simulator.stop()
+    assert feed.last.airspeed_mps > 8 and feed.last.roll_deg < -10, feed.last
+    assert capture.displayed["AirspeedIndicator.tape_kt"] == round(feed.last.airspeed_mps * KT)
+    assert abs(capture.displayed["AirspeedIndicator.needle_kt"] - feed.last.airspeed_mps * KT) <= 1
+    assert capture.displayed["Altimeter.altitude_ft"] == round(feed.last.altitude_msl_m * FT)
+    assert capture.displayed["TurnCoordinator.bank_deg"] == pytest.approx(feed.last.roll_deg, abs=1)
+    assert capture.displayed["TurnCoordinator.direction"] == -1

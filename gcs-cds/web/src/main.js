@@ -76,10 +76,22 @@ async function show (frame) {
 }
 
 const socket = new WebSocket(`ws://${location.host}/ws`)
-let rendering = Promise.resolve()
+// A frame that arrives while one is being drawn waits; a newer one replaces it: the display shows the newest
+// telemetry and never falls behind a fast vehicle.
+let pending = null
+let drawing = false
+async function drawNewest () {
+  drawing = true
+  while (pending) {
+    const frame = pending
+    pending = null
+    await show(frame)
+  }
+  drawing = false
+}
 socket.onopen = () => { status.textContent = `connected; faults: ${[...faults].join(', ') || 'none'}`; document.body.dataset.connected = '1' }
 socket.onclose = () => { status.textContent = 'telemetry link closed'; delete document.body.dataset.connected }
 socket.onmessage = (event) => {
-  const frame = JSON.parse(event.data)
-  rendering = rendering.then(() => show(frame))
+  pending = JSON.parse(event.data)
+  if (!drawing) drawNewest()
 }
