@@ -281,7 +281,7 @@ def _dataflash_messages(path: Path) -> Iterator[tuple[str, Any, int | None]]:
     except Exception as e:  # DFReader raises struct, index and value errors on a file that is not DataFlash
         raise FlightLogError(f"{path}: not a readable DataFlash log: {e}") from None
     df: dict[str, Any] = {}
-    armed: bool | None = None
+    armed = _armed_when_the_log_began(log)
     mode_number: int | None = None
     try:
         while True:
@@ -309,6 +309,23 @@ def _dataflash_messages(path: Path) -> Iterator[tuple[str, Any, int | None]]:
                 yield built[0], built[1], time_ms
     finally:
         log.close()
+
+
+def _armed_when_the_log_began(log: Any) -> bool | None:
+    """Whether the vehicle was armed before the first DataFlash record of arming: by default (LOG_DISARMED 0)
+    ArduPilot opens the log as it arms, too late for the arming's own ARM record, so a log whose first record
+    of arming is a disarm was armed from its start. None when the log has no such record. Rewinds the log."""
+    armed = None
+    while (m := log.recv_match(type=["ARM", "EV"])) is not None:
+        if m.get_type() == "ARM":
+            armed = not bool(m.ArmState)
+        elif m.Id in (DATAFLASH_ARMED_EVENT, DATAFLASH_DISARMED_EVENT):
+            armed = m.Id == DATAFLASH_DISARMED_EVENT
+        else:
+            continue
+        break
+    log.rewind()
+    return armed
 
 
 def _instance(m: Any) -> int | None:
