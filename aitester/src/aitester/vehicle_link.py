@@ -177,7 +177,6 @@ class DroneKitLink:
             self._simulator.reset(seed=seed)
             self._connect(uav_commands, self._simulator.connection_string)
             self._fresh = True
-            self._fresh = True
         elif self._vehicle.armed:
             raise RuntimeError(f"vehicle at {self._spec} is armed: land and disarm it before a new episode")
         try:
