@@ -92,8 +92,8 @@ class ProjectTruthTableTest {
             // Loitering while not turning; the turns are bounded by C14 instead.
             new Row("F01_loiter_yaw_rate", "Attitude.yaw_rate", -40.0, 40.0, "Loitering_FlyingStraight",
                     "Loitering_TurningLeft"),
-            // at the nominal 5 m: 5 - 1 .. 5 * 1.22 + 1
-            new Row("F02_rangefinder_altitude", "RangeFinder.distance", 4.0, 7.1, ALL, null),
+            // at the nominal 5 m: 5 * 0.95 - 1 .. 5 * 1.22 + 1
+            new Row("F02_rangefinder_altitude", "RangeFinder.distance", 3.75, 7.1, ALL, null),
             // at the nominal 80 % charge
             new Row("F03_battery_voltage", "Battery.voltage", 10.5, null, ALL, null));
 
@@ -127,6 +127,7 @@ class ProjectTruthTableTest {
         s.put("Attitude.yaw_speed", 2.0);
         s.put("Attitude.yaw_rate", 2.0);
         s.put("RangeFinder.distance", 5.0);
+        s.put("Velocity.vz", 0.0);
         return s;
     }
 
@@ -219,10 +220,27 @@ class ProjectTruthTableTest {
         assertTrue(evaluator().evaluate("Armed", s).failed().contains("F02_rangefinder_altitude"));
         s.put("RangeFinder.distance", 30.0 * 1.22 + 1);
         assertFalse(evaluator().evaluate("Armed", s).failed().contains("F02_rangefinder_altitude"));
-        s.put("RangeFinder.distance", 29.0);
+        s.put("RangeFinder.distance", 27.5);
         assertFalse(evaluator().evaluate("Armed", s).failed().contains("F02_rangefinder_altitude"));
-        s.put("RangeFinder.distance", 28.999);
+        s.put("RangeFinder.distance", 27.499);
         assertTrue(evaluator().evaluate("Armed", s).failed().contains("F02_rangefinder_altitude"));
+    }
+
+    /** C16 and C18 judge a take-off climbing at the take-off's rate (vz >= -3 m/s), not a throttle climb. */
+    @ParameterizedTest(name = "{0} applies only while vz >= -3")
+    @MethodSource("takeOffClimbRows")
+    void shouldJudgeTheTakeOffOnlyAtTheTakeOffsClimbRate(Row row) {
+        Map<String, Double> s = nominal();
+        s.put(row.key(), row.hi() + 1);
+        s.put("Velocity.vz", -3.0);
+        assertTrue(evaluator().evaluate("TakeOff", s).failed().contains(row.id()));
+        s.put("Velocity.vz", -3.001);
+        ConstraintEvaluator.Result fast = evaluator().evaluate("TakeOff", s);
+        assertFalse(fast.failed().contains(row.id()) || fast.undefined().contains(row.id()), fast::toString);
+    }
+
+    static Stream<Row> takeOffClimbRows() {
+        return TABLE.stream().filter(r -> r.id().startsWith("C16_") || r.id().startsWith("C18_"));
     }
 
     @Test
