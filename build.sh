@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The one entry point of UAST: set-up, the main job and the tests.
 #
-#   ./build.sh build   set up everything (idempotent): .venv with the Python packages (editable), the Java model handler
+#   ./build.sh build   set up everything (idempotent): Debian packages, .venv with the Python packages (editable),
+#                      the GCS-CDS display page (npm), the Java model handler
 #   ./build.sh test    build, then every test: JUnit through Maven, then pytest (unit and end-to-end)
 #   ./build.sh run     build, then the main job: the ArduCopter experiment on the embedded simulator
 #
