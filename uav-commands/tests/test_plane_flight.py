@@ -166,7 +166,10 @@ def test_circling_modes_circle(plane, event, mode):
     assert result.mode == mode
     turned = sum(abs(wrap_180(b["UAV.heading"] - a["UAV.heading"]))
                  for a, b in zip(result.samples, result.samples[1:]))
-    log.info("%s: turned %.0f deg in %.0f s", event, turned, result.sample_times[-1] - result.sample_times[0])
+    duration = result.sample_times[-1] - result.sample_times[0]
+    speed = sum(ground_velocity(s) for s in result.samples) / len(result.samples)
+    log.info("%s: turned %.0f deg in %.0f s at %.1f m/s: radius %.0f m", event, turned, duration, speed,
+             speed * duration / math.radians(turned) if turned else math.inf)
     assert turned > 90.0
     assert min(s[ALT] for s in result.samples) > 20.0
 
