@@ -1,6 +1,8 @@
 """One ArduPlane flight through every verb, in flight order, each test asserting on the telemetry the verb
 produced: on the embedded plane (``uav-sim --vehicle plane``, in CI) and, when ``ARDUPILOT_SITL_PLANE`` (or
-``ARDUPILOT_SITL`` naming an ``arduplane`` binary) is set, on real ArduPlane SITL, with the same assertions."""
+``ARDUPILOT_SITL`` naming an ``arduplane`` binary) is set, on real ArduPlane SITL, with the same assertions.
+How much the two differ per verb (both logged here with ``--log-cli-level=INFO``) is the table of uav-sim/README.md,
+"Plane differences from ArduPlane SITL": chiefly SITL's plane cruises at 19-22 m/s, the embedded one at 15 m/s."""
 
 from __future__ import annotations
 
