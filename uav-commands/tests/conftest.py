@@ -9,11 +9,15 @@ import os
 import pytest
 from uast_testsupport import first_free_instance, start_flight
 
-from uav_commands.vehicles import EmbeddedVehicle, SitlVehicle
+from uav_commands.vehicles import SITL_COPTER_PARAMETERS, SITL_RANGEFINDER, EmbeddedVehicle, SitlVehicle
 
 SITL_INSTANCE = int(os.environ.get("UAST_SITL_INSTANCE", "3"))
 """SITL -I instance (tcp 5760 + 10 * I), away from 0 so as not to collide with anyone's SITL."""
 SITL_SPEEDUP = float(os.environ.get("UAST_SITL_SPEEDUP", "5"))
+SITL_FLIP_PARAMETERS = {name: value for name, value in SITL_COPTER_PARAMETERS.items() if name not in SITL_RANGEFINDER}
+"""The copter without its rangefinder: past 90 deg of roll (the Flip verb) SITL's simulated rangefinder reads
++inf, which ArduCopter 4.5.6's read_rangefinder converts to uint16 centimetres, and SITL aborts on the
+floating-point exception ("ERROR: Floating point exception - aborting"), at any speed-up."""
 
 
 def embedded_available() -> bool:
@@ -29,7 +33,8 @@ def start_vehicle(kind: str):
         binary = os.environ.get("ARDUPILOT_SITL")
         if not binary:
             pytest.skip("ARDUPILOT_SITL is not set")
-        simulator = SitlVehicle(binary=binary, instance=SITL_INSTANCE, speedup=SITL_SPEEDUP)
+        simulator = SitlVehicle(binary=binary, instance=SITL_INSTANCE, speedup=SITL_SPEEDUP,
+                                parameters=SITL_FLIP_PARAMETERS)
     return start_flight(simulator)
 
 
