@@ -8,6 +8,7 @@ from __future__ import annotations
 import pytest
 
 from uav_commands import Outcome
+from uav_commands.vehicles import SitlVehicle
 
 PERIOD = 0.5
 """The observer's period in the shared test support (uast_testsupport.Flight)."""
@@ -48,9 +49,11 @@ def test_each_window_is_sampled_once_per_period_after_its_command_acted(flight, 
 
 def test_arm_blocked_for_its_health_check_and_yet_no_sample_repeats(flight):
     """Arm waits for the vehicle to become armable (a position estimate) before it asks: the vehicle time it
-    blocked through is not sampled, instead of being sampled once per missed period at one instant."""
+    blocked through is not sampled, instead of being sampled once per missed period at one instant. SITL's
+    launcher returns only once SITL is armable (one boot per command), so there Arm has nothing to wait for."""
     arm = flown(flight)[FLIGHT.index("Arm")]
-    assert arm.t_accepted - arm.t_start > PERIOD, "the first Arm of a flight waits for the EKF"
+    if not isinstance(flight.simulator, SitlVehicle):
+        assert arm.t_accepted - arm.t_start > PERIOD, "the first Arm of a flight waits for the EKF"
     assert len(set(arm.sample_times)) == len(arm.sample_times)
     assert arm.sample_times[0] > arm.t_accepted
 
