@@ -40,6 +40,7 @@ import numpy as np
 import psutil
 
 from aitester.agents.dqn_lstm import DQNLSTMAgent
+from aitester.agents.random_agent import MaskedRandomAgent
 from aitester.config import RunConfig, gateway_constraints, system_files
 from aitester.env import UASTestEnv
 from aitester.experiment import DEFAULT_FAULTS
@@ -70,25 +71,6 @@ def timed(part: str, fn):
 def masked_choice(rng: np.random.Generator, mask: np.ndarray) -> int:
     """A uniform choice among the actions ``mask`` (1 = correct) allows."""
     return int(rng.choice(np.flatnonzero(mask)))
-
-
-class MaskedRandom:
-    """Uniform over the events correct in the current state, one RNG stream per (seed, episode)."""
-
-    def __init__(self, seed: int):
-        self.seed = seed
-
-    def hyperparameters(self) -> dict:
-        return {}
-
-    def run_episode(self, recorder: RunRecorder, episode: int) -> None:
-        rng = np.random.default_rng([self.seed, episode])
-        _, info = recorder.reset(options={"episode": episode})
-        done = False
-        while not done:
-            action = masked_choice(rng, info["action_mask"])
-            _, _, terminated, truncated, info = recorder.step(action)
-            done = terminated or truncated
 
 
 PROFILED_SIMULATOR = """import cProfile, sys, time
@@ -225,8 +207,8 @@ def main() -> int:
                 agent.observe = timed("agent", agent.observe)
                 fly = lambda recorder, episode: run_episode(recorder, agent, episode, learn=True)  # noqa: E731
             else:
-                agent = MaskedRandom(args.seed)
-                fly = agent.run_episode
+                agent = MaskedRandomAgent(env.observation_space, env.action_space, seed=args.seed)
+                fly = lambda recorder, episode: run_episode(recorder, agent, episode, learn=False)  # noqa: E731
             cfg = RunConfig(run_dir=Path(tmp), episodes=args.episodes + 1, seed=args.seed, faults=faults,
                             max_episode_steps=args.steps, tensorboard=False, progress=False)
             writer = RunWriter(Path(tmp), run_record(cfg, env, agent.hyperparameters()))
