@@ -84,6 +84,44 @@ class Vehicle:
     def say(self, severity: int, text: str) -> None:
         self.texts.append((severity, text))
 
+    def arming_failure(self, force: bool = False) -> str | None:
+        """Why the vehicle may not arm now (ArduPilot's wording), None if it may."""
+        raise NotImplementedError
+
+    def arm(self, force: bool = False) -> bool:
+        """MAV_CMD_COMPONENT_ARM_DISARM 1: refused, and said, when an arming check fails."""
+        if self.armed:
+            return True
+        failure = self.arming_failure(force)
+        if failure is not None:
+            # ArduPilot prefixes checks run by an arming request "Arm:", its periodic report "PreArm:"
+            self.say(SEVERITY_CRITICAL, "Arm: " + failure)
+            return False
+        self.armed = True
+        self._armed()
+        return True
+
+    def _armed(self) -> None:
+        """What the vehicle starts afresh as it arms, and what it says."""
+        raise NotImplementedError
+
+    def disarm(self, force: bool = False, checks: bool = True) -> bool:
+        """MAV_CMD_COMPONENT_ARM_DISARM 0: refused while the vehicle may not disarm, unless forced or unchecked."""
+        if not self.armed:
+            return True
+        if checks and not force and not self._may_disarm():
+            return False
+        self.armed = False
+        self._disarmed()
+        return True
+
+    def _may_disarm(self) -> bool:
+        raise NotImplementedError
+
+    def _disarmed(self) -> None:
+        """What the vehicle says, and forgets, as it disarms."""
+        raise NotImplementedError
+
     @property
     def gps_fix(self) -> bool:
         return self.t >= self.GPS_FIX_AFTER

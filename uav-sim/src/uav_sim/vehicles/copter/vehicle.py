@@ -179,30 +179,18 @@ class Copter(Vehicle):
             return "Vehicle tipped over"
         return None
 
-    def arm(self, force: bool = False) -> bool:
-        if self.armed:
-            return True
-        failure = self.arming_failure(force)
-        if failure is not None:
-            # ArduPilot prefixes checks run by an arming request "Arm:", its periodic report "PreArm:"
-            self.say(SEVERITY_CRITICAL, "Arm: " + failure)
-            return False
-        self.armed = True
+    def _armed(self) -> None:
         self.land_complete = True
         self.disarm_timer = 0.0
         self.att.reset(self.air.euler()[2])
         self._reset_nav()
         self.say(SEVERITY_INFO, "Arming motors")
-        return True
 
-    def disarm(self, force: bool = False, checks: bool = True) -> bool:
-        if not self.armed:
-            return True
-        if checks and not force and not self.land_complete:
-            return False
-        self.armed = False
+    def _may_disarm(self) -> bool:
+        return self.land_complete
+
+    def _disarmed(self) -> None:
         self.say(SEVERITY_INFO, "Disarming motors")
-        return True
 
     def set_mode(self, mode: int) -> bool:
         if mode == self.mode:

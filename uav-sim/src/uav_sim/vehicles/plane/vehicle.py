@@ -196,29 +196,18 @@ class Plane(Vehicle):
             return "No mission loaded"
         return None
 
-    def arm(self, force: bool = False) -> bool:
-        if self.armed:
-            return True
-        failure = self.arming_failure(force)
-        if failure is not None:
-            self.say(SEVERITY_CRITICAL, "Arm: " + failure)
-            return False
-        self.armed = True
+    def _armed(self) -> None:
         self.land_stage = ""
         self.land_complete_t = None
         self._enter_mode()
         self.say(SEVERITY_INFO, "Throttle armed")
-        return True
 
-    def disarm(self, force: bool = False, checks: bool = True) -> bool:
-        if not self.armed:
-            return True
-        if checks and not force and self.flying:
-            return False  # AP_Arming_Plane::disarm: no GCS disarm while flying
-        self.armed = False
+    def _may_disarm(self) -> bool:
+        return not self.flying  # AP_Arming_Plane::disarm: no GCS disarm while flying
+
+    def _disarmed(self) -> None:
         self.new_airspeed = None
         self.say(SEVERITY_INFO, "Throttle disarmed")
-        return True
 
     def set_mode(self, mode: int) -> bool:
         if mode == self.mode:
