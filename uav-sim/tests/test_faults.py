@@ -92,3 +92,14 @@ def test_FaultSwitchesAtRunTimeByParameter(gcs):
     assert g.param_set("SIM_FLT_RF_LIE", 1) == 1
     g.advance(1.0)
     assert abs(g.last["DISTANCE_SENSOR"].current_distance / 100 - 8.0) < 0.5  # 0.5 * 10 m + 3 m
+
+
+def test_BattVoltDriftReadsLowInDipsTheBatteryFailsafeFilters(gcs):
+    """BATT_VOLT_DRIFT's readings break F03's 10.5 V once 3 % is drawn, in dips shorter than BATT_LOW_TIMER: the
+    flight goes on without the low-battery failsafe (which would end a tester's episode)."""
+    g = gcs("--fault", "BATT_VOLT_DRIFT", seed=3)
+    msgs = g.takeoff(10.0) + hover(g, 60)
+    volts = [m.voltage_battery / 1000 for m in of(msgs, "SYS_STATUS")]
+    assert min(volts) < 10.5 < max(volts[-10:])
+    assert not [t for t in g.texts if "Battery 1 is" in t]
+    assert g.last["HEARTBEAT"].system_status == mavlink.MAV_STATE_ACTIVE

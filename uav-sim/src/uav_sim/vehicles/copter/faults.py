@@ -58,7 +58,7 @@ DEEP_FAULTS = (
     Fault("RNGFND_HIGH_DROPOUT", "SIM_FLT_RF_HIGH",
           "after 10 s in all above 9 m: the rangefinder reads 30 % of the distance"),
     Fault("BATT_VOLT_DRIFT", "SIM_FLT_BAT_VDR",
-          "once 3 % of BATT_CAPACITY is drawn: the measured voltage reads 2.5 V low"),
+          "once 3 % of BATT_CAPACITY is drawn: the measured voltage reads 2.5 V low for 2 s in every 5 s"),
 )
 
 FAULTS = SHALLOW_FAULTS + DEEP_FAULTS
@@ -70,6 +70,10 @@ FLOOR_ALT = 1.5  # m above home under which no fault drives the vehicle further 
 WINDUP_RAD = math.radians(300.0)  # clockwise heading change after which YAW_WINDUP_CW's integrator saturates
 TURN_RATE_LEFT = math.radians(-15.0)  # rad/s, the body yaw rate of a left turn (HIGH_LEFT_TURN_WOBBLE)
 RF_HIGH_ALT = 9.0  # m above which RNGFND_HIGH_DROPOUT's driver counts its long-range readings
+VOLT_DIP_S, VOLT_DIP_PERIOD = 2.0, 5.0  # s: BATT_VOLT_DRIFT's voltage sense reads low for VOLT_DIP_S of every
+# VOLT_DIP_PERIOD (an intermittent sense, as PX4 26819's battery driver's sporadic low readings). Each dip is
+# shorter than BATT_LOW_TIMER (10 s), so the low-voltage failsafe filters it out as that timer is meant to: the
+# defect is a wrong reading a tester's constraint sees, not a failsafe that ends every long flight.
 ANNOUNCE_HOLD = 1.0  # s a fault stays announced active after its condition last held: the vehicle takes about
 # that long to answer the end of an effect (a drifted altitude target, a roll oscillation)
 ANNOUNCE_PREFIX = "SIM fault "
@@ -202,7 +206,8 @@ class DeepFaults:
 
     def _volt_drift(self, v) -> bool:
         drawn_mah = v.battery.consumed_ah * 1000.0
-        return "BATT_VOLT_DRIFT" in self.on and drawn_mah > 0.03 * v.params.values["BATT_CAPACITY"]
+        return ("BATT_VOLT_DRIFT" in self.on and drawn_mah > 0.03 * v.params.values["BATT_CAPACITY"]
+                and v.t % VOLT_DIP_PERIOD < VOLT_DIP_S)
 
     def rangefinder(self, distance: float) -> float:
         """The rangefinder's reading (m) of the true ``distance``, RNGFND_HIGH_DROPOUT applied."""
