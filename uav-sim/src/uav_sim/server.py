@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import logging
 import math
+import random
 import selectors
 import socket
+import struct
 import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -56,6 +58,7 @@ CAPABILITIES = (S.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | S.MAV_PROTOCOL_CAPABIL
                 | S.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | S.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | S.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET | S.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+RANGEFINDER_READING = "rangefinder reading"  # its key among the messages built at an instant
 EARTH_MAG = (0.22, 0.05, -0.45)  # gauss, NED field near the default home
 ACCEPTED, FAILED, DENIED = S.MAV_RESULT_ACCEPTED, S.MAV_RESULT_FAILED, S.MAV_RESULT_DENIED
 UNSUPPORTED, TEMP_REJECTED = S.MAV_RESULT_UNSUPPORTED, S.MAV_RESULT_TEMPORARILY_REJECTED
@@ -160,6 +163,8 @@ class Simulator:
         self.stopped = False
         self._cache_t = -1.0
         self._cache: dict[str, object] = {}
+        self.noise_seed = int(self.params["SIM_SEED"])  # as of the last boot, as the vehicle's own RNG takes it
+        self._noise_rng = random.Random()
         # HEARTBEAT as of the newest physics step: the wall-time keepalive while paused repeats it, so that a
         # command acted on at the paused time shows in telemetry only from the next step, however long the
         # pause lasts in wall time (otherwise when a client learns e.g. "armed" would depend on wall time)
@@ -381,6 +386,8 @@ class Simulator:
 
     def reboot(self) -> None:
         self.vehicle.reboot()
+        self.noise_seed = int(self.params["SIM_SEED"])
+        self._cache_t = -1.0  # a reboot at 0 s must not reuse what the previous boot built at 0 s
         self.paused_heartbeat = self._heartbeat()
         self.next_heartbeat = 0.0
         self.grant_until = None
@@ -391,15 +398,35 @@ class Simulator:
         self.anchor_wall, self.anchor_t = time.monotonic(), 0.0
 
     # -- messages out ----------------------------------------------------------------------------------
-    def build(self, name: str):
+    def _instant_cache(self) -> dict:
+        """What was built at this vehicle instant, for every link (messages by name, the rangefinder reading)."""
         if self._cache_t != self.vehicle.t:
             self._cache_t = self.vehicle.t
             self._cache.clear()
-        msg = self._cache.get(name)
+        return self._cache
+
+    def build(self, name: str):
+        cache = self._instant_cache()
+        msg = cache.get(name)
         if msg is None:
-            msg = getattr(self, "_" + name.lower())()
-            self._cache[name] = msg
+            msg = cache[name] = getattr(self, "_" + name.lower())()
         return msg
+
+    def _noise(self, name: str):
+        """``gauss`` of the sensor noise of message ``name`` at this physics step: a generator of its own,
+        seeded from SIM_SEED, the message and the step. Drawn from the vehicle's RNG, which drives turbulence
+        and gusts, the noise made the flight depend on which messages the clients asked for and how often; drawn
+        in sequence from one generator per message, a message's noise would depend on how often it was built."""
+        self._noise_rng.seed(struct.pack("<qHQ", self.noise_seed, MSG_IDS[name], self.vehicle.steps))
+        return self._noise_rng.gauss
+
+    def _rangefinder_reading(self) -> float | None:
+        """The vehicle's rangefinder reading (m, None without one) at this instant, taken once for RANGEFINDER
+        and DISTANCE_SENSOR."""
+        cache = self._instant_cache()
+        if RANGEFINDER_READING not in cache:
+            cache[RANGEFINDER_READING] = self.vehicle.rangefinder()
+        return cache[RANGEFINDER_READING]
 
     def _boot_ms(self) -> int:
         return int(round(self.vehicle.t * 1000.0))
@@ -454,7 +481,7 @@ class Simulator:
         c = self.vehicle
         n, e, alt = c.est_pos()
         sigma = c.params["SIM_GPS_NOISE"]
-        g = c.rng.gauss
+        g = self._noise("GPS_RAW_INT")
         lat, lon = c.lat_lon(n + g(0.0, sigma), e + g(0.0, sigma))
         vn, ve = c.air.vn, c.air.ve
         fix = S.GPS_FIX_TYPE_3D_FIX if c.gps_fix else S.GPS_FIX_TYPE_NO_FIX
@@ -502,14 +529,14 @@ class Simulator:
 
     def _rangefinder(self):
         c = self.vehicle
-        d = c.rangefinder()
+        d = self._rangefinder_reading()
         if d is None:
             return None
         return mavlink.MAVLink_rangefinder_message(d, d / c.params["RNGFND1_SCALING"])
 
     def _distance_sensor(self):
         c = self.vehicle
-        d = c.rangefinder()
+        d = self._rangefinder_reading()
         if d is None:
             return None
         p = c.params
@@ -552,7 +579,7 @@ class Simulator:
     def _scaled_imu(self):
         c = self.vehicle
         a = c.air
-        g = c.rng.gauss
+        g = self._noise("SCALED_IMU")
         acc = [int((v / GRAVITY) * 1000 + g(0.0, 5.0)) for v in (a.fx, a.fy, a.fz)]
         gyr = [int(v * 1000 + g(0.0, 2.0)) for v in (a.p, a.q, a.r)]
         mag = [int(1000 * (a.r00 * EARTH_MAG[0] + a.r10 * EARTH_MAG[1] + a.r20 * EARTH_MAG[2])),
@@ -565,7 +592,7 @@ class Simulator:
         alt_msl = c.home.alt - c.air.pd
         # ISA troposphere
         temp_k = 288.15 - 0.0065 * alt_msl
-        press = 1013.25 * (temp_k / 288.15) ** 5.2559 + c.rng.gauss(0.0, 0.01)
+        press = 1013.25 * (temp_k / 288.15) ** 5.2559 + self._noise("SCALED_PRESSURE")(0.0, 0.01)
         return mavlink.MAVLink_scaled_pressure_message(self._boot_ms(), press, 0.0, int((temp_k - 273.15) * 100))
 
     # -- messages in -----------------------------------------------------------------------------------

@@ -130,6 +130,9 @@ class Copter(Vehicle):
         self.battery.capacity_ah = cap * 0.15 if self.fault["BATT_CLIFF"] else cap
         if not self.fault["RNGFND_STUCK"]:
             self.rf_stuck_reading = None
+        elif self.rf_stuck_reading is None:
+            # stuck at what it read as the fault was switched on, not at whichever instant a client first asked
+            self.rangefinder()
         self.wp_speed = p["WPNAV_SPEED"] * CM
         self.speed_up = p["WPNAV_SPEED_UP"] * CM
         self.speed_dn = p["WPNAV_SPEED_DN"] * CM
