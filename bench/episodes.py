@@ -9,13 +9,16 @@ simulator, the gateway's JVM), the lockstep grants and round trips per episode, 
 last line ``episodes_per_hour=<n>``.
 
     .venv/bin/python bench/episodes.py [--agent dqn-lstm|masked-random] [--episodes 6] [--steps 60] [--seed 1]
-                                       [--faults A,B] [--profile DIR] [--num-envs 1,2] [--compare-round-trips]
+                                       [--faults A,B] [--profile DIR] [--num-envs 1,2]
+                                       [--compare-round-trips | --compare-streams]
 
 ``--compare-round-trips`` flies each measured episode twice in one run, on one simulator and gateway: with one
 lockstep round trip per grant (``UastVehicle.pipelined_grants`` off, how every grant was waited for before the
 grants were pipelined) and pipelined (one round trip per sample), alternately first, each way with its own agent
 and run directory; it prints both ways' figures, whether they flew the same episodes (masked-random must; the
-two DQN+LSTM agents share torch's random state), and the ratios new/old side by side.
+two DQN+LSTM agents share torch's random state), and the ratios new/old side by side. ``--compare-streams`` does
+the same with the sample-only telemetry streamed every 0.1 s (``UastVehicle.sample_streams`` off, as before it was
+streamed at the sample instants only) against at the sample instants.
 
 ``--num-envs 1,2`` (masked-random only) runs the workload in ``gymnasium.vector.AsyncVectorEnv`` instead, one
 process per environment with its own simulator and its own gateway, once per count given, and prints each
@@ -170,7 +173,8 @@ def vector_episodes_per_hour(num_envs: int, episodes: int, seed: int, steps: int
 class Pass:
     """Figures of one way of flying the measured episodes, summed over them."""
     label: str
-    pipelined: bool
+    pipelined: bool = True
+    sample_streams: bool = True
     wall: float = 0.0
     steps: int = 0
     vehicle_time: float = 0.0
@@ -179,6 +183,7 @@ class Pass:
     main_thread_cpu: float = 0.0
     grants: int = 0
     round_trips: int = 0
+    messages: int = 0
     episodes: list[tuple] = field(default_factory=list)
     """(length, return, outcome, vehicle seconds) of each measured episode: equal passes flew the same
     episodes."""
@@ -209,13 +214,15 @@ class Flyer:
         the OCL evaluator, torch kernels, the simulator's start)."""
         vehicle = self.env._link._vehicle
         vehicle.pipelined_grants = self.figures.pipelined
+        vehicle.sample_streams = self.figures.sample_streams
         if processes is None:
             run_episode(self.recorder, self.agent, episode, learn=self.learn)
             return
         f = self.figures
         SPENT.clear()
         cpu0 = {name: cpu_seconds(proc) for name, proc in processes.items()}
-        main0, grants0, round_trips0 = time.thread_time(), vehicle.grants, vehicle.round_trips
+        main0, grants0, round_trips0, messages0 = (time.thread_time(), vehicle.grants, vehicle.round_trips,
+                                                   vehicle.messages)
         t0 = time.monotonic()
         if profiler is not None:
             profiler.enable()
@@ -230,6 +237,7 @@ class Flyer:
         f.main_thread_cpu += time.thread_time() - main0
         f.grants += vehicle.grants - grants0
         f.round_trips += vehicle.round_trips - round_trips0
+        f.messages += vehicle.messages - messages0
         record = self.recorder.last_episode
         f.steps += record.length
         f.vehicle_time += self.env._t_vehicle  # vehicle seconds since the reset of this episode
@@ -242,7 +250,8 @@ def report_pass(p: Pass, episodes: int) -> None:
     print(f"{p.label}: wall={p.wall:.2f}s steps={p.steps} SPS={p.steps / p.wall:.1f} "
           f"vehicle_time={p.vehicle_time:.0f}s vehicle/wall={p.vehicle_time / p.wall:.1f}")
     print(f"{p.label}: lockstep grants_per_episode={p.grants / episodes:.0f} "
-          f"round_trips_per_episode={p.round_trips / episodes:.0f}")
+          f"round_trips_per_episode={p.round_trips / episodes:.0f} "
+          f"messages_received_per_vehicle_s={p.messages / max(p.vehicle_time, 1e-9):.1f}")
     other = max(p.wall - p.spent.get("vehicle", 0.0) - p.spent.get("gateway", 0.0) - p.spent.get("agent", 0.0), 0.0)
     for part in ("vehicle", "gateway", "agent"):
         print(f"{p.label}: share_{part}={p.spent.get(part, 0.0) / p.wall:.3f} ({p.spent.get(part, 0.0):.2f} s)")
@@ -269,13 +278,18 @@ def main() -> int:
     p.add_argument("--faults", default=",".join(DEFAULT_FAULTS))
     p.add_argument("--profile", type=Path, metavar="DIR", help="cProfile this process and the simulator into DIR")
     p.add_argument("--num-envs", metavar="N[,N...]", help="masked-random in N vector environments, per N given")
-    p.add_argument("--compare-round-trips", action="store_true",
-                   help="first fly the episodes with one lockstep round trip per grant (as before pipelining)")
+    compare = p.add_mutually_exclusive_group()
+    compare.add_argument("--compare-round-trips", action="store_true",
+                         help="also fly the episodes with one lockstep round trip per grant (as before pipelining)")
+    compare.add_argument("--compare-streams", action="store_true",
+                         help="also fly the episodes with the sample-only telemetry every 0.1 s (as before)")
     args = p.parse_args()
+    baseline = ([Pass("round_trip_per_grant", pipelined=False)] if args.compare_round_trips
+                else [Pass("streams_every_0.1s", sample_streams=False)] if args.compare_streams else [])
     faults = tuple(f for f in args.faults.split(",") if f)
     if args.num_envs:
-        if args.agent != "masked-random" or args.profile or args.compare_round_trips:
-            p.error("--num-envs runs --agent masked-random, without --profile or --compare-round-trips")
+        if args.agent != "masked-random" or args.profile or baseline:
+            p.error("--num-envs runs --agent masked-random, without --profile or a comparison")
         counts = [int(n) for n in args.num_envs.split(",")]
         print(f"config: system=ArduCopter vehicle=embedded(lockstep) agent=masked-random episodes={args.episodes} "
               f"max_episode_steps={args.steps} seed={args.seed} faults={list(faults)} num_envs={counts} "
@@ -286,12 +300,12 @@ def main() -> int:
         print(load_average())
         print(f"episodes_per_hour={rates[-1]:.0f}")
         return 0
-    if args.profile and args.compare_round_trips:
-        p.error("--profile profiles one pass: leave out --compare-round-trips")
+    if args.profile and baseline:
+        p.error("--profile profiles one pass: leave out the comparison")
     model, constraints = system_files("ArduCopter")
     print(f"config: system=ArduCopter vehicle=embedded(lockstep) agent={args.agent} episodes={args.episodes}+1 "
           f"warm-up max_episode_steps={args.steps} window=3.0 sample_period=0.5 seed={args.seed} "
-          f"faults={list(faults)} profile={args.profile} compare_round_trips={args.compare_round_trips} "
+          f"faults={list(faults)} profile={args.profile} compare={[b.label for b in baseline]} "
           f"{load_average()}", flush=True)
     if args.profile:
         args.profile.mkdir(parents=True, exist_ok=True)
@@ -310,8 +324,7 @@ def main() -> int:
             link.execute = timed("vehicle", link.execute)
             env.reset(seed=args.seed)  # starts the simulator, so that its process is measured from the first pass
             processes = {"driver": this, **{process_role(child): child for child in this.children(recursive=True)}}
-            passes = [Pass("round_trip_per_grant", pipelined=False)] if args.compare_round_trips else []
-            passes.append(Pass("pipelined", pipelined=True))
+            passes = baseline + [Pass("now")]
             flyers = [Flyer(figures, args, env, Path(tmp), faults) for figures in passes]
             for flyer in flyers:
                 flyer.fly(0)
@@ -332,12 +345,13 @@ def main() -> int:
     if len(passes) == 2:
         old, new = passes
         print(f"same_episodes={old.episodes == new.episodes} (length, return, outcome, vehicle time of each)")
-        print(f"ratio pipelined/round_trip_per_grant: episodes_per_hour={old.wall / new.wall:.2f} "
+        print(f"ratio {new.label}/{old.label}: episodes_per_hour={old.wall / new.wall:.2f} "
               f"round_trips={new.round_trips / max(old.round_trips, 1):.2f} "
+              f"messages={new.messages / max(old.messages, 1):.2f} "
               f"simulator_cpu={new.cpu['uav-sim'] / max(old.cpu['uav-sim'], 1e-9):.2f} "
               f"driver_cpu={new.cpu['driver'] / max(old.cpu['driver'], 1e-9):.2f} "
               f"total_cpu={sum(new.cpu.values()) / max(sum(old.cpu.values()), 1e-9):.2f}")
-        print(f"round_trip_per_grant: episodes_per_hour={args.episodes / old.wall * 3600:.0f}")
+        print(f"{old.label}: episodes_per_hour={args.episodes / old.wall * 3600:.0f}")
     print(load_average())
     print(f"episodes_per_hour={args.episodes / passes[-1].wall * 3600:.0f}")
     return 0

@@ -179,6 +179,7 @@ class CommandSet:
         # A verb may block (Arm waits for the vehicle to become armable): the samples start once it returned,
         # so that none shows the state before the event acted, and none repeats an instant it blocked through.
         t_accepted = v.vehicle_time()
+        v.stream_for_samples(t_accepted, observer.period)
         deadline = t_accepted + (completion.timeout if completion else 0.0)
         done = False
 

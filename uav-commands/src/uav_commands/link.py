@@ -48,6 +48,13 @@ TELEMETRY_MESSAGES = (
     "HEARTBEAT", "SYSTEM_TIME", "SYS_STATUS", "VFR_HUD", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE",
     "SCALED_IMU", "SCALED_PRESSURE", "BATTERY_STATUS", "RANGEFINDER", "DISTANCE_SENSOR", "EKF_STATUS_REPORT", "GPS_RAW_INT",
 )
+SAMPLE_ONLY_MESSAGES = (
+    "SYS_STATUS", "LOCAL_POSITION_NED", "SCALED_IMU", "SCALED_PRESSURE", "BATTERY_STATUS", "RANGEFINDER",
+    "DISTANCE_SENSOR",
+)
+"""Telemetry read by a sample (:meth:`uav_commands.observer.StateObserver.sample`) and by nothing else: no verb's
+completion check, no wait, not DroneKit's readiness. In lockstep it is streamed at the sample instants only
+(:meth:`UastVehicle.stream_for_samples`); the rest of :data:`TELEMETRY_MESSAGES` every 0.1 s, for the checks."""
 WAKING_MESSAGES = frozenset({"SYSTEM_TIME", "COMMAND_ACK", "HEARTBEAT", "PARAM_VALUE", "STATUSTEXT"})
 """Messages that wake a caller waiting on the link, besides any that moves vehicle time on: what the waits'
 predicates read. Waking it on every message would hand the GIL back and forth ~15 times per lockstep grant;
@@ -56,11 +63,11 @@ TCP_RECV_CHUNK = 65536
 """Bytes read from a TCP link at once (see :func:`_read_tcp_in_chunks`)."""
 LOCKSTEP_GRANT_COMMAND = 31010  # MAV_CMD_USER_1, docs/INTERFACES.md "Lockstep"
 LOCKSTEP_UNSTREAMED = ("SYSTEM_TIME",)
+"""Not streamed in lockstep: the simulator's own SYSTEM_TIME then marks the end of a grant, after everything
+the grant sent (a streamed one stamped with the same time could come before the other messages of that step)."""
 UNREAD_STREAMED = ("RC_CHANNELS", "SERVO_OUTPUT_RAW")
 """Started by DroneKit's REQUEST_DATA_STREAM but read by nobody here: switched off in lockstep, where every
 message of a grant is encoded, sent and parsed on the path of the next one."""
-"""Not streamed in lockstep: the simulator's own SYSTEM_TIME then marks the end of a grant, after everything
-the grant sent (a streamed one stamped with the same time could come before the other messages of that step)."""
 
 
 def result_name(result: int) -> str:
@@ -141,6 +148,8 @@ class UastVehicle(dronekit.Vehicle):
         """In lockstep, :meth:`advance_through` sends all its grants at once (one round trip); False sends
         each after the previous one ended (one round trip per grant), the way it was done before: the same
         flight, kept to measure the difference (bench/episodes.py --compare-round-trips) and to test that."""
+        self.messages = 0
+        """MAVLink messages received since connecting."""
         self.grants = 0
         """Lockstep grants sent since connecting."""
         self.round_trips = 0
@@ -153,12 +162,20 @@ class UastVehicle(dronekit.Vehicle):
         wake a waiter do not wake it (five grants send five ACKs, five SYSTEM_TIMEs and five HEARTBEATs)."""
         self._refused_grants: list[int] = []
         """MAV_RESULT of every lockstep grant the vehicle refused."""
+        self.sample_streams = True
+        """In lockstep, :meth:`stream_for_samples` streams :data:`SAMPLE_ONLY_MESSAGES` at the sample instants
+        only; False streams them every 0.1 s (from the next window on): the same samples, kept to measure the
+        difference and to test that."""
+        self._sample_phase: tuple[int, int] | None = None
+        """(interval ms, an instant in ms they fall due at) of the sample-only streams; None while they run at
+        :data:`STREAM_INTERVAL_US`."""
         self.add_message_listener("*", self._on_message)
 
     # --- message bookkeeping -------------------------------------------------------------------------------
 
     def _on_message(self, _vehicle: Any, name: str, msg: Any) -> None:
         with self._cond:
+            self.messages += 1
             if name == "HEARTBEAT" and msg.type == mavlink.MAV_TYPE_GCS:
                 return  # another ground station on the link; only the vehicle's HEARTBEAT counts
             self._latest[name] = msg
@@ -217,6 +234,8 @@ class UastVehicle(dronekit.Vehicle):
         self._time_wall = time.monotonic()
         self._latest.clear()
         self._arrived_ms.clear()
+        if self._sample_phase is not None:  # the simulator restarts every stream at 0 s
+            self._sample_phase = (self._sample_phase[0], 0)
         self._reboots += 1
         self._expect_reboot = False
 
@@ -442,12 +461,39 @@ class UastVehicle(dronekit.Vehicle):
         :data:`LOCKSTEP_UNSTREAMED` and :data:`UNREAD_STREAMED` are switched off (interval -1), also in
         DroneKit's REQUEST_DATA_STREAM."""
         unstreamed = LOCKSTEP_UNSTREAMED + UNREAD_STREAMED if self.lockstep else ()
+        self._sample_phase = None
         for name in TELEMETRY_MESSAGES + (UNREAD_STREAMED if self.lockstep else ()):
             msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
             interval = -1 if name in unstreamed else interval_us
             result = self.command_long(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval)
             if result != mavlink.MAV_RESULT_ACCEPTED:
                 log.debug("SET_MESSAGE_INTERVAL %s: %s", name, result_name(result))
+
+    def stream_for_samples(self, start: float, period: float) -> None:
+        """In lockstep, stream :data:`SAMPLE_ONLY_MESSAGES` at ``start + k * period`` only: the instants at which a
+        window starting at the paused time ``start`` samples, instead of every 0.1 s, so that the simulator encodes
+        and this process decodes half as many messages. Their interval also divides :data:`REBOOT_RUN`, so that
+        the sample after a reboot in place is fresh too (the simulator restarts its streams at a reboot), and
+        is never below :data:`STREAM_INTERVAL_US`. A stream falls due from the instant SET_MESSAGE_INTERVAL set
+        it, so it is sent only when the phase changes; paused, the simulator takes it at once, before the
+        window's first grant, so its ACKs are not waited for."""
+        if not self.lockstep:
+            return
+        every_ms = STREAM_INTERVAL_US // 1000
+        interval_ms = every_ms
+        if self.sample_streams:
+            interval_ms = max(math.gcd(round(period * 1000), round(REBOOT_RUN * 1000)), every_ms)
+        start_ms = round(start * 1000)
+        phase = self._sample_phase
+        if phase is None and interval_ms == every_ms:
+            return
+        if phase is not None and phase[0] == interval_ms and (start_ms - phase[1]) % interval_ms == 0:
+            return
+        for name in SAMPLE_ONLY_MESSAGES:
+            self.send_mavlink(self.message_factory.command_long_encode(
+                0, 0, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, getattr(mavlink, f"MAVLINK_MSG_ID_{name}"),
+                interval_ms * 1000, 0, 0, 0, 0, 0))
+        self._sample_phase = None if interval_ms == every_ms else (interval_ms, start_ms)
 
     # --- DroneKit's initialize with a budget ---------------------------------------------------------------
 
