@@ -1,6 +1,7 @@
 """The report of a synthetic experiment written through RunWriter: every table row checked against hand counts."""
 from __future__ import annotations
 
+import json
 import shutil
 from collections import Counter
 
@@ -147,3 +148,25 @@ def test_the_testing_budget_counts_training_and_evaluation_together(tmp_path):
     assert "| AITester | whole budget | 5 | 6 | 4 | 12 |" in budget
     assert "| Random | random-train | 4 | 0 | 0 | 0 |" in budget
     assert "| Random | whole budget | 7 | 1 | 1 | 3 |" in budget
+
+
+def test_the_testing_budget_counts_the_seeded_faults_each_phase_and_the_whole_budget_found(tmp_path):
+    """A fault found only in training and one found only in evaluation are both found by the whole budget."""
+    exp = experiment(tmp_path)
+    shutil.rmtree(exp / "aitester-train")
+    write_run(exp / "aitester-train", tmp_path, "train", "dqn_lstm",
+              [[ARM, ("takeoff", "Armed", "Takeoff", True, [["C1"], ["C4"]])], [ARM]])
+    (tmp_path / "faults.json").write_text(json.dumps({"faults": {
+        "TAKEOFF_FAULT": {"constraints": ["C4"]},   # violated in AITester's training only
+        "HOVER_FAULT": {"constraints": ["C2"]},     # in AITester's evaluation only
+        "NEVER": {"constraints": ["C9"]}}}))
+    (exp / "experiment.json").write_text(json.dumps({"name": "toy", "seed": 5,
+                                                      "faults": ["TAKEOFF_FAULT", "HOVER_FAULT", "NEVER"]}))
+    budget = section(report.write_report(exp, mar_window=2).read_text(), "## Testing budget")
+    assert "| seeded faults found |" in budget
+    assert "| AITester | aitester-train | 2 | 2 | 2 | 2 | 1/3 |" in budget
+    assert "| AITester | aitester-eval | 3 | 5 | 3 | 10 | 1/3 |" in budget
+    assert "| AITester | whole budget | 5 | 6 | 4 | 12 | 2/3 |" in budget
+    assert "| Random | random-train | 4 | 0 | 0 | 0 | 0/3 |" in budget
+    assert "| Random | random-eval | 3 | 1 | 1 | 3 | 0/3 |" in budget
+    assert "| Random | whole budget | 7 | 1 | 1 | 3 | 0/3 |" in budget

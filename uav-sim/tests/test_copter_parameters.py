@@ -75,3 +75,36 @@ def test_OnlyTheQuadXFrameArms(gcs):
     assert "Arm: Check firmware or FRAME_CLASS" in g.texts
     g.param_set("FRAME_TYPE", 1)
     assert g.arm() == ACCEPTED
+
+
+def test_GcsFailsafeWaitsForFsGcsTimeout(gcs):
+    g = gcs(seed=3)
+    g.takeoff(10.0, settle=8.0)
+    heartbeat(g)
+    g.param_set("FS_GCS_ENABLE", 1)
+    assert g.param_set("FS_GCS_TIMEOUT", 12) == 12
+    hover_with_heartbeats(g, 10, every=0)
+    assert "GCS Failsafe" not in g.texts, "10 s of silence is within a 12 s FS_GCS_TIMEOUT"
+    assert g.last["HEARTBEAT"].custom_mode == 4
+    hover_with_heartbeats(g, 4, every=0)
+    assert "GCS Failsafe" in g.texts and g.last["HEARTBEAT"].custom_mode == 6  # RTL
+
+
+def test_AnotherFrameClassRefusesToArm(gcs):
+    g = gcs(seed=3)
+    g.advance(5.0)
+    assert g.set_mode("GUIDED") == ACCEPTED
+    assert g.param_set("FRAME_CLASS", 2) == 2  # hexa
+    assert g.arm() == mavlink.MAV_RESULT_FAILED
+    g.advance(0.1)
+    assert "Arm: Check firmware or FRAME_CLASS" in g.texts
+
+
+def test_ParametersTheSimulatorWouldNotActOnAreNotServed(gcs):
+    """FS_THR_ENABLE (the simulated RC link never fails) and PILOT_TKOFF_ALT (no pilot take-off) are refused
+    like any unknown parameter, rather than accepted and ignored (uav-sim/README.md)."""
+    g = gcs(seed=3)
+    for name in ("FS_THR_ENABLE", "PILOT_TKOFF_ALT"):
+        g.m.mav.param_set_send(1, 1, name.encode(), 1, mavlink.MAV_PARAM_TYPE_REAL32)
+        g.advance(0.1)
+        assert f"Param write denied ({name})" in g.texts
