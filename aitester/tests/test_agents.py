@@ -64,10 +64,10 @@ def test_dqn_feeds_the_lstm_the_last_k_observations():
 
 
 def test_dqn_learns_the_toy_system_better_than_random(tmp_path):
-    env = make_toy_env(max_episode_steps=20)
-    dqn = train(toy_cfg(tmp_path, "dqn", episodes=120, hyperparameters=FAST), env=env)
-    evaluate(toy_cfg(tmp_path, "dqn-eval", episodes=10, phase="eval", load=dqn / MODEL_FILE), env=env)
-    evaluate(toy_cfg(tmp_path, "random-eval", episodes=10, phase="eval", agent="random"), env=env)
+    env = make_toy_env(max_episode_steps=20)  # learning and judged by Eq. 1's return
+    dqn = train(toy_cfg(tmp_path, "dqn", episodes=120, hyperparameters=FAST, reward="paper"), env=env)
+    evaluate(toy_cfg(tmp_path, "dqn-eval", episodes=10, phase="eval", load=dqn / MODEL_FILE, reward="paper"), env=env)
+    evaluate(toy_cfg(tmp_path, "random-eval", episodes=10, phase="eval", agent="random", reward="paper"), env=env)
     dqn_return = np.mean([e.ret for e in read_run(tmp_path / "dqn-eval").episodes])
     random_return = np.mean([e.ret for e in read_run(tmp_path / "random-eval").episodes])
     assert dqn_return > random_return + 5, (dqn_return, random_return)

@@ -131,6 +131,17 @@ def test_resume_refuses_another_seed(tmp_path):
         RunWriter(run_dir, _config(tmp_path, seed=2), resume=True)
 
 
+def test_resume_keeps_the_runs_reward_and_a_run_recorded_without_one_paid_eq_1(tmp_path):
+    run_dir = tmp_path / "run"
+    with RunWriter(run_dir, _config(tmp_path)) as w:  # recorded before run.json held the reward
+        _fly(w, 0)
+    with pytest.raises(ValueError, match="cannot resume with reward 'novelty', the run was started with reward "
+                                         "'paper' \\(pass --reward paper\\)"):
+        RunWriter(run_dir, {**_config(tmp_path), "reward": "novelty"}, resume=True)
+    with RunWriter(run_dir, {**_config(tmp_path), "reward": "paper"}, resume=True) as w:
+        assert w.completed_episodes() == [0]
+
+
 def test_new_run_refuses_a_directory_with_episodes(tmp_path):
     run_dir = tmp_path / "run"
     with RunWriter(run_dir, _config(tmp_path)) as w:

@@ -139,3 +139,14 @@ def test_a_violation_in_the_env_pays_its_novelty_once_per_episode():
         assert second[-1][1]["reward_terms"].novelty == pytest.approx(1 / math.sqrt(2))
     finally:
         env.close()
+
+
+def test_a_run_pays_the_guided_reward_unless_it_names_the_papers():
+    from aitester.cli import build_parser
+    from aitester.config import RunConfig
+    assert RunConfig(run_dir=".").reward == "novelty"
+    for command in ("train", "experiment"):
+        assert build_parser().parse_args([command]).reward == "novelty"
+        assert build_parser().parse_args([command, "--reward", "paper"]).reward == "paper"
+    assert isinstance(make_reward("paper", gamma=GAMMA), PaperReward)
+    assert isinstance(make_reward("novelty", gamma=GAMMA), NoveltyReward)

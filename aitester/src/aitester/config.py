@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
+from aitester.reward import DEFAULT_REWARD
+
 REPO_ROOT = Path(__file__).resolve().parents[3]
 """The UAST repository (``aitester/src/aitester/config.py`` is three levels below it)."""
 
@@ -233,8 +235,8 @@ class RunConfig:
     num_envs: int = 1
     """environments training collects from at once, each in its own process with its own simulator and gateway
     (:mod:`aitester.vector`); 1 flies them one at a time in this process."""
-    reward: str = "paper"
-    """what a step pays: ``paper`` (Eq. 1) or ``novelty`` (the guided reward), :mod:`aitester.reward`."""
+    reward: str = DEFAULT_REWARD
+    """what a step pays: ``novelty`` (the guided reward) or ``paper`` (Eq. 1), :mod:`aitester.reward`."""
     eval_policy: str = "epsilon"
     """how evaluation picks actions from a trained agent: ``greedy``, ``epsilon`` or ``softmax``
     (:mod:`aitester.policy`)."""

@@ -387,6 +387,12 @@ class RunWriter:
         if meta.get("seed") != config.get("seed"):
             raise ValueError(f"{run_json}: cannot resume with seed {config.get('seed')!r}, "
                              f"the run was started with seed {meta.get('seed')!r}")
+        # A run recorded before ``reward`` was recorded paid Eq. 1; the default reward has changed since, so a
+        # resume that does not name the run's reward would otherwise switch it half-way.
+        recorded_reward = meta.get("config", {}).get("reward", "paper")
+        if config.get("reward", recorded_reward) != recorded_reward:
+            raise ValueError(f"{run_json}: cannot resume with reward {config.get('reward')!r}, the run was started "
+                             f"with reward {recorded_reward!r} (pass --reward {recorded_reward})")
         episodes_csv = self.run_dir / EPISODES_CSV
         lines = _complete_lines(episodes_csv)
         kept = lines[:1] + [line for line in lines[1:]

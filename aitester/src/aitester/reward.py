@@ -147,8 +147,10 @@ class NoveltyReward(Reward):
 
 
 REWARDS = ("paper", "novelty")
-DEFAULT_REWARD = "paper"
-"""The default stays Eq. 1 until the guided reward measures better (aitester/README.md, "Rewards")."""
+DEFAULT_REWARD = "novelty"
+"""The guided reward: on the deep fault benchmark it found more distinct violations than Eq. 1 in 10 of 10 seeds
+(docs/results/deep-benchmark/). ``paper`` keeps Eq. 1 exactly (aitester/README.md, "Rewards"); a run recorded
+before ``reward`` was recorded paid Eq. 1."""
 
 
 def make_reward(name: str, *, gamma: float) -> Reward:
