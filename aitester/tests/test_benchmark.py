@@ -12,7 +12,7 @@ import pytest
 
 from aitester import stats
 from aitester.benchmark import (AGENTS, BENCHMARK_FILE, BY_NAME, announced_intervals, judge_run, merge_record,
-                                read_finds)
+                                read_finds, tasks)
 from aitester.cli import build_parser
 from aitester.report_benchmark import comparisons, load_runs, write_benchmark_report
 from aitester.results import EpisodeRecord, RunWriter, StepRecord, read_run
@@ -166,6 +166,13 @@ def test_the_command_line_takes_seed_ranges_and_the_benchmark_agents():
     with pytest.raises(SystemExit):
         build_parser().parse_args(["experiment", "--benchmark", "deep", "--agents", "aitester,nobody"])
     assert [a.name for a in AGENTS][:2] == ["aitester", "random"]
+
+
+def test_the_core_agents_fly_every_seed_before_the_sb3_agents_fly_any():
+    chosen = [BY_NAME[n] for n in ("sb3-dqn", "aitester", "random")]
+    assert [t.key for t in tasks(chosen, [1, 2], 200)] == ["aitester/seed-1", "random/seed-1", "aitester/seed-2",
+                                                            "random/seed-2", "sb3-dqn/seed-1", "sb3-dqn/seed-2"]
+    assert {a.name for a in AGENTS if not a.core} == {"sb3-dqn", "sb3-qrdqn", "sb3-recurrentppo"}
 
 
 def test_a_benchmark_flown_in_stages_reports_every_stage_and_keeps_one_budget(benchmark):

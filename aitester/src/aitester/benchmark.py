@@ -72,6 +72,9 @@ class BenchmarkAgent:
     """``novelty`` or ``paper`` (:mod:`aitester.reward`); what the agents that do not learn are paid changes
     nothing they do."""
     about: str
+    core: bool = True
+    """one of the comparisons the target is about (AITester and the baselines of the method); the others (the SB3
+    agents) are flown after every core run, so that a benchmark cut short has the core comparison whole."""
 
 
 AITESTER = "aitester"
@@ -81,7 +84,12 @@ AGENTS = (
     BenchmarkAgent("aitester-paper", "dqn-lstm", "paper", "the paper's DQN+LSTM with its Eq. 1 reward, as published"),
     BenchmarkAgent("masked-random", "masked-random", "paper", "Random over the events correct in the state"),
     BenchmarkAgent("falsifier", "falsifier", "novelty", "(1+1) EA over event sequences guided by the margins"),
-    BenchmarkAgent("sb3-qrdqn", "sb3-qrdqn", "novelty", "SB3-contrib QR-DQN through the registry, guided reward"),
+    BenchmarkAgent("sb3-dqn", "sb3-dqn", "novelty", "Stable-Baselines3 DQN through the registry, guided reward",
+                   core=False),
+    BenchmarkAgent("sb3-qrdqn", "sb3-qrdqn", "novelty", "SB3-contrib QR-DQN through the registry, guided reward",
+                   core=False),
+    BenchmarkAgent("sb3-recurrentppo", "sb3-recurrentppo", "novelty",
+                   "SB3-contrib RecurrentPPO (LSTM policy) through the registry, guided reward", core=False),
 )
 """The benchmark's testers, in the order of the report (and of a seed's runs)."""
 BY_NAME = {a.name: a for a in AGENTS}
@@ -121,10 +129,11 @@ def fly_run(agent: BenchmarkAgent, seed: int, episodes: int, directory: Path) ->
 
 
 def tasks(agents: Sequence[BenchmarkAgent], seeds: Sequence[int], episodes: int) -> list[Task]:
-    """One task per (agent, seed), seed by seed (the agents of a seed in the order given), so that a run cut
-    short leaves whole seeds to compare, paired."""
+    """One task per (agent, seed): the core agents seed by seed (the agents of a seed in the order given), then
+    the others seed by seed, so that a run cut short leaves whole seeds of the core comparison, paired."""
+    ordered = [(a, k) for core in (True, False) for k in seeds for a in agents if a.core == core]
     return [Task(f"{a.name}/seed-{k}", functools.partial(fly_run, a, k, episodes), cpus=TASK_CPUS,
-                 memory_mb=TASK_MEMORY_MB) for k in seeds for a in agents]
+                 memory_mb=TASK_MEMORY_MB) for a, k in ordered]
 
 
 def merge_record(record: dict, path: Path) -> dict:

@@ -213,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "for --episodes (default 200) on each of --seeds (default 1-10); aitester/README.md")
     p.add_argument("--agents", type=_benchmark_agents, metavar="A,B,...",
                    help="with --benchmark: the testers flown (default all: aitester, random, aitester-paper, "
-                        "masked-random, falsifier, sb3-qrdqn)")
+                        "masked-random, falsifier, then sb3-dqn, sb3-qrdqn, sb3-recurrentppo)")
     p.add_argument("--system", choices=("ArduCopter", "GCS-CDS"), default="ArduCopter",
                    help="GCS-CDS: instead AITester against CDST on the cockpit display, --episodes each (default "
                         "10 of 20 steps, about 15 minutes; --full: the paper's 100), aitester/README.md")
