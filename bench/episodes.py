@@ -17,8 +17,9 @@ lockstep round trip per grant (``UastVehicle.pipelined_grants`` off, how every g
 grants were pipelined) and pipelined (one round trip per sample), alternately first, each way with its own agent
 and run directory; it prints both ways' figures, whether they flew the same episodes (masked-random must; the
 two DQN+LSTM agents share torch's random state), and the ratios new/old side by side. ``--compare-streams`` does
-the same with the sample-only telemetry streamed every 0.1 s (``UastVehicle.sample_streams`` off, as before it was
-streamed at the sample instants only) against at the sample instants.
+the same with all the telemetry streamed every 0.1 s, as before (``UastVehicle.streams_as_read`` off), against
+streamed only when read (the sample-only messages at the sample instants, the armable ones while waiting until
+armable).
 
 ``--num-envs 1,2`` (masked-random only) runs the workload in ``gymnasium.vector.AsyncVectorEnv`` instead, one
 process per environment with its own simulator and its own gateway, once per count given, and prints each
@@ -26,8 +27,9 @@ count's episodes per hour and its ratio to the first count's, measured in the sa
 the environments started and reset (the JVMs' and simulators' starts left out) and episodes are counted as they
 end, the first episode of each environment (the OCL evaluator's warm-up) included; no results are written.
 
-``--profile DIR`` also runs this process's main thread and the simulator under cProfile (DIR/driver.prof,
-DIR/uav-sim.prof; read them with ``python -m pstats``) and prints each one's top functions by own time.
+``--profile DIR`` also runs this process's main thread, DroneKit's reader thread and the simulator under cProfile
+(DIR/driver.prof, DIR/reader.prof, DIR/uav-sim.prof; read them with ``python -m pstats``) and prints each one's top
+functions by own time.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ import pstats
 import socket
 import sys
 import tempfile
+import threading
 import time
 from collections import defaultdict
 from dataclasses import dataclass, field
@@ -103,6 +106,22 @@ def profile_simulator(directory: Path) -> None:
         return [sys.executable, "-c", PROFILED_SIMULATOR, str(directory / "uav-sim.prof"), *command_line(self)[1:]]
 
     EmbeddedVehicle.command_line = profiled
+
+
+READER_THREAD = "mavlink_thread_in"
+"""The function DroneKit's reader thread runs: it parses and dispatches every message received."""
+
+
+def profile_reader(profiler: cProfile.Profile) -> None:
+    """Run ``profiler`` in DroneKit's reader thread once it starts (cProfile profiles the thread that enables
+    it): every thread started from now on enables it as its first act if it is the reader."""
+    def first_event(frame, event, arg) -> None:
+        sys.setprofile(None)
+        target = getattr(threading.current_thread(), "_target", None)
+        if getattr(target, "__name__", "") == READER_THREAD:
+            profiler.enable()
+
+    threading.setprofile(first_event)
 
 
 def print_profile(label: str, path: Path) -> None:
@@ -174,7 +193,7 @@ class Pass:
     """Figures of one way of flying the measured episodes, summed over them."""
     label: str
     pipelined: bool = True
-    sample_streams: bool = True
+    streams_as_read: bool = True
     wall: float = 0.0
     steps: int = 0
     vehicle_time: float = 0.0
@@ -214,7 +233,7 @@ class Flyer:
         the OCL evaluator, torch kernels, the simulator's start)."""
         vehicle = self.env._link._vehicle
         vehicle.pipelined_grants = self.figures.pipelined
-        vehicle.sample_streams = self.figures.sample_streams
+        vehicle.streams_as_read = self.figures.streams_as_read
         if processes is None:
             run_episode(self.recorder, self.agent, episode, learn=self.learn)
             return
@@ -282,10 +301,10 @@ def main() -> int:
     compare.add_argument("--compare-round-trips", action="store_true",
                          help="also fly the episodes with one lockstep round trip per grant (as before pipelining)")
     compare.add_argument("--compare-streams", action="store_true",
-                         help="also fly the episodes with the sample-only telemetry every 0.1 s (as before)")
+                         help="also fly the episodes with all telemetry every 0.1 s (as before)")
     args = p.parse_args()
     baseline = ([Pass("round_trip_per_grant", pipelined=False)] if args.compare_round_trips
-                else [Pass("streams_every_0.1s", sample_streams=False)] if args.compare_streams else [])
+                else [Pass("streams_every_0.1s", streams_as_read=False)] if args.compare_streams else [])
     faults = tuple(f for f in args.faults.split(",") if f)
     if args.num_envs:
         if args.agent != "masked-random" or args.profile or baseline:
@@ -311,6 +330,9 @@ def main() -> int:
         args.profile.mkdir(parents=True, exist_ok=True)
         profile_simulator(args.profile)
     profiler = cProfile.Profile(time.thread_time) if args.profile else None  # CPU time of the main thread
+    reader_profiler = cProfile.Profile(time.thread_time) if args.profile else None
+    if reader_profiler is not None:
+        profile_reader(reader_profiler)
     this = psutil.Process()
     with ModelGateway(model=str(model), constraints=gateway_constraints(constraints)) as gateway, \
             tempfile.TemporaryDirectory() as tmp:
@@ -341,6 +363,8 @@ def main() -> int:
     if args.profile:
         profiler.dump_stats(str(args.profile / "driver.prof"))
         print_profile("driver (main thread, CPU)", args.profile / "driver.prof")
+        reader_profiler.dump_stats(str(args.profile / "reader.prof"))
+        print_profile("DroneKit's reader thread (CPU, warm-up included)", args.profile / "reader.prof")
         print_profile("uav-sim (CPU, warm-up included)", args.profile / "uav-sim.prof")
     if len(passes) == 2:
         old, new = passes

@@ -104,22 +104,25 @@ def test_same_seed_repeats_every_sample_exactly_across_resets_and_processes():
 
 
 def test_lockstep_step_ends_with_every_stream_stamped_at_the_paused_time():
-    """After each grant, the newest message of every 0.1 s stream is the one of the paused time: the observer
+    """After each grant, the newest message of every 0.1 s stream is the one of the paused time, and that of every
+    sample-only message the one of its latest instant (every 0.5 s from the last window's start): the observer
     samples the state as of the sample time, not a step-old value nor a message still on its way."""
     with EmbeddedVehicle(instance=first_free_instance(range(40, 200)), seed=4) as sim:
         vehicle = connect(sim.connection_string, timeout=30)
         try:
             commands, observer = command_set(vehicle), StateObserver(vehicle, period=0.5)
             commands.execute("Arm", observer=observer, window=1.0)
-            commands.execute("Takeoff", observer=observer, window=1.0)
-            stamped = ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "ATTITUDE", "SCALED_IMU", "SCALED_PRESSURE",
-                       "DISTANCE_SENSOR")
+            start_ms = round(commands.execute("Takeoff", observer=observer, window=1.0).t_accepted * 1000)
+            every_step = ("GLOBAL_POSITION_INT", "ATTITUDE")
+            at_samples = ("LOCAL_POSITION_NED", "SCALED_IMU", "SCALED_PRESSURE", "DISTANCE_SENSOR")
             stale = []
             for _ in range(100):
                 vehicle.advance_to(vehicle.vehicle_time() + 0.1)
                 now_ms = round(vehicle.vehicle_time() * 1000)
-                stale += [(now_ms, name, vehicle.latest(name).time_boot_ms) for name in stamped
-                          if vehicle.latest(name).time_boot_ms != now_ms]
+                sample_ms = now_ms - (now_ms - start_ms) % 500
+                stale += [(now_ms, name, vehicle.latest(name).time_boot_ms) for names, want in
+                          ((every_step, now_ms), (at_samples, sample_ms)) for name in names
+                          if vehicle.latest(name).time_boot_ms != want]
             assert stale == [], f"{len(stale)} stale messages, first {stale[:3]}"
         finally:
             vehicle.close()

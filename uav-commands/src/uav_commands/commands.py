@@ -296,7 +296,8 @@ class CommandSet:
     def wait_armable(self, timeout: float = 60.0) -> None:
         """Wait until the vehicle's health allows arming: DroneKit ``is_armable`` (boot done, GPS fix, EKF
         position estimate) where the vehicle reports its EKF, else a 3D GPS fix."""
-        self.wait_for("armable", "True", self.armable, bool, timeout, error=WaitArmableTimeout)
+        with self.vehicle.armable_telemetry():
+            self.wait_for("armable", "True", self.armable, bool, timeout, error=WaitArmableTimeout)
 
     # --- telemetry, named MESSAGE.field with unit and frame ----------------------------------------------
 

@@ -12,12 +12,13 @@ Wall time appears here only as a link watchdog; everything that flies waits on v
 from __future__ import annotations
 
 import collections
+import contextlib
 import logging
 import math
 import threading
 import time
 import weakref
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import dronekit
 from pymavlink import mavutil
@@ -55,6 +56,9 @@ SAMPLE_ONLY_MESSAGES = (
 """Telemetry read by a sample (:meth:`uav_commands.observer.StateObserver.sample`) and by nothing else: no verb's
 completion check, no wait, not DroneKit's readiness. In lockstep it is streamed at the sample instants only
 (:meth:`UastVehicle.stream_for_samples`); the rest of :data:`TELEMETRY_MESSAGES` every 0.1 s, for the checks."""
+ARMABLE_MESSAGES = ("GPS_RAW_INT", "EKF_STATUS_REPORT")
+"""Telemetry read only to know whether the vehicle may arm (DroneKit's ``gps_0`` and ``is_armable``: the GPS fix,
+the EKF's position estimate): in lockstep streamed only inside :meth:`UastVehicle.armable_telemetry`."""
 WAKING_MESSAGES = frozenset({"SYSTEM_TIME", "COMMAND_ACK", "HEARTBEAT", "PARAM_VALUE", "STATUSTEXT"})
 """Messages that wake a caller waiting on the link, besides any that moves vehicle time on: what the waits'
 predicates read. Waking it on every message would hand the GIL back and forth ~15 times per lockstep grant;
@@ -162,10 +166,13 @@ class UastVehicle(dronekit.Vehicle):
         wake a waiter do not wake it (five grants send five ACKs, five SYSTEM_TIMEs and five HEARTBEATs)."""
         self._refused_grants: list[int] = []
         """MAV_RESULT of every lockstep grant the vehicle refused."""
-        self.sample_streams = True
-        """In lockstep, :meth:`stream_for_samples` streams :data:`SAMPLE_ONLY_MESSAGES` at the sample instants
-        only; False streams them every 0.1 s (from the next window on): the same samples, kept to measure the
-        difference and to test that."""
+        self.streams_as_read = True
+        """In lockstep, a message is streamed only when it is read: :data:`SAMPLE_ONLY_MESSAGES` at the sample
+        instants (:meth:`stream_for_samples`), :data:`ARMABLE_MESSAGES` while waiting until armable
+        (:meth:`armable_telemetry`). False streams both every 0.1 s from the next window or wait on, as before:
+        the same flights and samples, kept to measure the difference and to test that."""
+        self._armable_streamed = True
+        """Whether :data:`ARMABLE_MESSAGES` are streamed (every 0.1 s) now."""
         self._sample_phase: tuple[int, int] | None = None
         """(interval ms, an instant in ms they fall due at) of the sample-only streams; None while they run at
         :data:`STREAM_INTERVAL_US`."""
@@ -458,10 +465,11 @@ class UastVehicle(dronekit.Vehicle):
     def request_telemetry(self, interval_us: int = STREAM_INTERVAL_US) -> None:
         """Ask for every message the observer reads at a fixed vehicle-time interval (SET_MESSAGE_INTERVAL).
         HEARTBEAT is among them so that mode and arming state are known as of every step; in lockstep
-        :data:`LOCKSTEP_UNSTREAMED` and :data:`UNREAD_STREAMED` are switched off (interval -1), also in
-        DroneKit's REQUEST_DATA_STREAM."""
-        unstreamed = LOCKSTEP_UNSTREAMED + UNREAD_STREAMED if self.lockstep else ()
+        :data:`LOCKSTEP_UNSTREAMED`, :data:`UNREAD_STREAMED` and :data:`ARMABLE_MESSAGES` are switched off
+        (interval -1), also in DroneKit's REQUEST_DATA_STREAM."""
+        unstreamed = LOCKSTEP_UNSTREAMED + UNREAD_STREAMED + ARMABLE_MESSAGES if self.lockstep else ()
         self._sample_phase = None
+        self._armable_streamed = not self.lockstep
         for name in TELEMETRY_MESSAGES + (UNREAD_STREAMED if self.lockstep else ()):
             msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
             interval = -1 if name in unstreamed else interval_us
@@ -481,7 +489,7 @@ class UastVehicle(dronekit.Vehicle):
             return
         every_ms = STREAM_INTERVAL_US // 1000
         interval_ms = every_ms
-        if self.sample_streams:
+        if self.streams_as_read:
             interval_ms = max(math.gcd(round(period * 1000), round(REBOOT_RUN * 1000)), every_ms)
         start_ms = round(start * 1000)
         phase = self._sample_phase
@@ -489,11 +497,41 @@ class UastVehicle(dronekit.Vehicle):
             return
         if phase is not None and phase[0] == interval_ms and (start_ms - phase[1]) % interval_ms == 0:
             return
-        for name in SAMPLE_ONLY_MESSAGES:
+        self._send_intervals(SAMPLE_ONLY_MESSAGES, interval_ms * 1000)
+        self._sample_phase = None if interval_ms == every_ms else (interval_ms, start_ms)
+
+    @contextlib.contextmanager
+    def armable_telemetry(self) -> Iterator[None]:
+        """:data:`ARMABLE_MESSAGES` streamed every 0.1 s. Not streamed before (in lockstep), they are asked for
+        as of the paused time on entry (MAV_CMD_REQUEST_MESSAGE, their arrival waited for: one round trip), and
+        no longer streamed after the exit with :attr:`streams_as_read`: nothing else reads them."""
+        if self._armable_streamed:
+            yield
+            return
+        self._send_intervals(ARMABLE_MESSAGES, STREAM_INTERVAL_US)
+        self._armable_streamed = True
+        with self._cond:
+            before = {name: self._latest.get(name) for name in ARMABLE_MESSAGES}
+        for name in ARMABLE_MESSAGES:
+            self.send_mavlink(self.message_factory.command_long_encode(
+                0, 0, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, getattr(mavlink, f"MAVLINK_MSG_ID_{name}"),
+                0, 0, 0, 0, 0, 0))
+        try:
+            self.wait_wall(lambda: all(self._latest.get(name) is not before[name] for name in ARMABLE_MESSAGES),
+                           ACK_TIMEOUT, f"{' and '.join(ARMABLE_MESSAGES)} on request")
+            yield
+        finally:
+            if self.streams_as_read:
+                self._send_intervals(ARMABLE_MESSAGES, -1)
+                self._armable_streamed = False
+
+    def _send_intervals(self, names: Sequence[str], interval_us: int) -> None:
+        """SET_MESSAGE_INTERVAL of each of ``names``, its ACK not waited for (paused in lockstep, the simulator
+        takes it before the next grant)."""
+        for name in names:
             self.send_mavlink(self.message_factory.command_long_encode(
                 0, 0, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, getattr(mavlink, f"MAVLINK_MSG_ID_{name}"),
-                interval_ms * 1000, 0, 0, 0, 0, 0))
-        self._sample_phase = None if interval_ms == every_ms else (interval_ms, start_ms)
+                interval_us, 0, 0, 0, 0, 0))
 
     # --- DroneKit's initialize with a budget ---------------------------------------------------------------
 
@@ -541,12 +579,13 @@ def connect(connection_string: str, timeout: float = 30.0, *, rate: int = 4,
                           "complete parameter set")
         vehicle.lockstep = vehicle.parameters.get("SIM_LOCKSTEP") == 1
         vehicle.request_telemetry()
-        if vehicle.lockstep:
-            # a paused simulator streams nothing: let it run a moment so that the first telemetry arrives
-            vehicle.advance_to(vehicle.time_or_zero() + 0.5)
-        ready = {"gps_0", "armed", "mode", "attitude"}
-        vehicle.wait_wall(lambda: ready <= vehicle._ready_attrs, max(0.0, deadline - time.monotonic()),
-                          f"telemetry for {sorted(ready)}")
+        with vehicle.armable_telemetry():  # gps_0
+            if vehicle.lockstep:
+                # a paused simulator streams nothing: let it run a moment so that the first telemetry arrives
+                vehicle.advance_to(vehicle.time_or_zero() + 0.5)
+            ready = {"gps_0", "armed", "mode", "attitude"}
+            vehicle.wait_wall(lambda: ready <= vehicle._ready_attrs, max(0.0, deadline - time.monotonic()),
+                              f"telemetry for {sorted(ready)}")
         vehicle.vehicle_time()
     except BaseException:
         vehicle.close()

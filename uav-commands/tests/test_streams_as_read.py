@@ -1,6 +1,7 @@
-"""Sample-only telemetry at the sample instants (``UastVehicle.stream_for_samples``): in lockstep the messages that
-only a sample reads are streamed at the instants the window samples at, not every 0.1 s; every sample still
-shows each of them as of its own instant, so the samples are those of the 0.1 s streams, bit for bit."""
+"""Telemetry streamed only when it is read (``UastVehicle.streams_as_read``): in lockstep the messages that only a
+sample reads are streamed at the instants the window samples at, not every 0.1 s, and those that only the wait
+until armable reads only during that wait; every sample still shows each message as of its own instant and every
+wait sees what it saw before, so the flights and samples are those of 0.1 s streams, bit for bit."""
 
 from __future__ import annotations
 
@@ -10,17 +11,19 @@ import pytest
 from uast_testsupport import first_free_instance
 
 from uav_commands import StateObserver, command_set, connect
-from uav_commands.link import SAMPLE_ONLY_MESSAGES
+from uav_commands.link import ARMABLE_MESSAGES, SAMPLE_ONLY_MESSAGES
 from uav_commands.vehicles import EmbeddedVehicle
 
 pytestmark = [pytest.mark.e2e,
               pytest.mark.skipif(importlib.util.find_spec("uav_sim.cli") is None, reason="uav-sim not installed")]
 
 PERIOD = 0.5
-FLIGHT = ("Takeoff", "Arm", "Takeoff", "Disarm", "TurnRight", "MoveForward", "HoldAltitude", "FlyCircle", "Land")
-"""A refused event (Takeoff while disarmed, Disarm while flying) costs 0.1 s and Arm waits for the vehicle to become
-armable: they move the next window's sample instants off the previous window's."""
-AFTER_RESET = ("Arm", "Takeoff", "ChangeRoll")
+FLIGHT = ("Arm", "Takeoff", "Disarm", "TurnRight", "MoveForward", "HoldAltitude", "FlyCircle", "Land")
+"""Arm waits for the vehicle to become armable and a refused event (Disarm while flying) costs 0.1 s: they move the
+next window's sample instants off the previous window's."""
+AFTER_RESET = ("Takeoff", "Takeoff", "Arm", "Takeoff", "ChangeRoll")
+"""After a reset, whose sample must see the sample-only messages of its instant too, two refused take-offs let the
+vehicle become armable unwatched, and Arm, which must then see that at once, is accepted without waiting."""
 STAMPED = ("LOCAL_POSITION_NED", "SCALED_IMU", "SCALED_PRESSURE", "DISTANCE_SENSOR")
 """The sample-only messages that carry their instant (time_boot_ms)."""
 
@@ -38,9 +41,9 @@ class StampedObserver(StateObserver):
         return super().sample()
 
 
-def fly(sample_streams: bool) -> tuple[list[tuple], StampedObserver, int]:
+def fly(streams_as_read: bool) -> tuple[list[tuple], StampedObserver, int]:
     """Fly :data:`FLIGHT`, reset the vehicle, fly :data:`AFTER_RESET`: each event's record, the observer and how
-    many sample-only messages arrived."""
+    many sample-only and armable messages arrived."""
     with EmbeddedVehicle(instance=first_free_instance(range(20, 200)), seed=5) as simulator:
         vehicle = connect(simulator.connection_string, timeout=60)
         received = [0]
@@ -49,8 +52,8 @@ def fly(sample_streams: bool) -> tuple[list[tuple], StampedObserver, int]:
             received[0] += 1
 
         try:
-            vehicle.sample_streams = sample_streams
-            for name in SAMPLE_ONLY_MESSAGES:
+            vehicle.streams_as_read = streams_as_read
+            for name in SAMPLE_ONLY_MESSAGES + ARMABLE_MESSAGES:
                 vehicle.add_message_listener(name, count)
             commands, observer = command_set(vehicle), StampedObserver(vehicle, period=PERIOD)
             records = []
@@ -67,9 +70,9 @@ def fly(sample_streams: bool) -> tuple[list[tuple], StampedObserver, int]:
             vehicle.close()
 
 
-def test_samples_see_every_sample_only_message_of_their_instant_with_half_the_messages():
-    at_samples, observer, fewer = fly(sample_streams=True)
-    every_step, _, all_of_them = fly(sample_streams=False)
+def test_streamed_when_read_flies_and_samples_as_every_step_with_a_quarter_of_those_messages():
+    at_samples, observer, fewer = fly(streams_as_read=True)
+    every_step, _, all_of_them = fly(streams_as_read=False)
     windows = [r for r in at_samples if r[0] != "reset"]
     assert len({round(r[4] * 1000) % round(PERIOD * 1000) for r in windows}) >= 2  # the sample instants moved
     for a, b in zip(at_samples, every_step, strict=True):
@@ -78,3 +81,5 @@ def test_samples_see_every_sample_only_message_of_their_instant_with_half_the_me
     for now_ms, stamps in observer.stamps:
         assert all(t == now_ms for t in stamps.values()), (now_ms, stamps)
     assert fewer < 0.3 * all_of_them, (fewer, all_of_them)
+    arms = [r for r in at_samples if r[0] == "Arm"]
+    assert arms[0][4] > arms[0][3] and arms[1][4] == arms[1][3]  # the first waited until armable
