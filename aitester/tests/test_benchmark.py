@@ -14,7 +14,7 @@ from aitester import stats
 from aitester.benchmark import (AGENTS, BENCHMARK_FILE, BY_NAME, announced_intervals, judge_run, merge_record,
                                 read_finds, tasks)
 from aitester.cli import build_parser
-from aitester.report_benchmark import comparisons, load_runs, write_benchmark_report
+from aitester.report_benchmark import comparisons, find_rates, load_runs, write_benchmark_report
 from aitester.results import EpisodeRecord, RunWriter, StepRecord, read_run
 from aitester.tasks import DONE_FILE
 
@@ -121,6 +121,7 @@ def test_the_report_counts_finds_episodes_minutes_and_violations_per_seed(benchm
     assert "![faults found vs episodes and vehicle time](survival.png)" in report
     assert (benchmark / "report" / "survival.png").stat().st_size > 0
     assert (benchmark / "report" / "violations.png").stat().st_size > 0
+    assert "![deep faults found per agent](finds.png)" in report and (benchmark / "report" / "finds.png").is_file()
     assert "| aitester | dqn-lstm | novelty |" in report and "| random | random | paper |" in report
     assert "| 3 | 3600 |" in report  # two episodes of 1 wall second each per run
     # violations 2, 1, 1 vs 0, 1, 0: differences 2, 0, 1, so two pairs for the exact test (p = 2/4); Cliff's
@@ -130,6 +131,13 @@ def test_the_report_counts_finds_episodes_minutes_and_violations_per_seed(benchm
     assert "**not met**: " in report and "CLIMB_CEILING (2/3, triggered in 3)" in report
     assert "More distinct violations than Random in at least 80 % of the seeds with a large effect: **not met** " \
            "(more in 2 of 3 seeds" in report
+
+
+def test_the_find_rates_picture_shows_the_share_of_seeds_and_the_median_episodes_of_the_table(benchmark):
+    _, runs, _ = load_runs(benchmark)
+    shares, labels = find_rates(runs, ["CLIMB_CEILING", "POSHOLD_ENTRY_SINK"])
+    assert shares.tolist() == [[2 / 3, 0.0], [1 / 3, 0.0]]
+    assert labels == [["2/3\n1.5 ep", "0/3"], ["1/3\n2 ep", "0/3"]]
 
 
 def test_the_survival_curve_counts_distinct_faults_after_each_episode_and_vehicle_minute(benchmark):

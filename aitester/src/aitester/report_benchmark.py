@@ -4,7 +4,8 @@ For every agent over the seeds whose run finished its budget:
 
 - per deep fault, the seeds that found it (k of n) and, over those seeds, the median episodes and vehicle minutes
   until the first find (episode 1 is the first episode; vehicle minutes add up the episodes flown until the
-  find, that one included), and in how many seeds the fault's effect was triggered at all;
+  find, that one included), and in how many seeds the fault's effect was triggered at all; ``finds.png`` draws
+  the find rates and median episodes;
 - survival curves (FuzzBench, Magma): the deep faults found after each episode and after each vehicle minute,
   the median over the seeds with the interquartile band, one line per agent (on the vehicle-time axis up to the
   shortest of the agent's runs, so every seed is defined at every point);
@@ -224,6 +225,40 @@ def survival_figure(runs: Mapping[str, Sequence[SeedRun]], n_faults: int) -> Fig
     return fig
 
 
+def find_rates(runs: Mapping[str, Sequence[SeedRun]], faults: Sequence[str]) -> tuple[np.ndarray, list[list[str]]]:
+    """Per fault (rows) and agent (columns): the share of seeds that found it, and the cell's label ``k/n`` with
+    the median episodes to the first find."""
+    shares = np.zeros((len(faults), len(runs)))
+    labels = []
+    for i, fault in enumerate(faults):
+        row = []
+        for j, seed_runs in enumerate(runs.values()):
+            finds = [f[0] for f in (r.first_find(fault) for r in seed_runs) if f is not None]
+            shares[i, j] = len(finds) / len(seed_runs)
+            row.append(f"{len(finds)}/{len(seed_runs)}" + (f"\n{_cell(_median(finds))} ep" if finds else ""))
+        labels.append(row)
+    return shares, labels
+
+
+def finds_figure(runs: Mapping[str, Sequence[SeedRun]], faults: Sequence[str]) -> Figure:
+    """The per-fault table as a picture: the share of seeds that found each fault, per agent, with the median
+    episodes to the first find."""
+    shares, labels = find_rates(runs, faults)
+    fig = Figure(figsize=(4.0 + 1.3 * len(runs), 0.5 * len(faults) + 1.5))
+    ax = fig.subplots()
+    image = ax.imshow(shares, cmap="Greens", vmin=0.0, vmax=1.0, aspect="auto")
+    for i, row in enumerate(labels):
+        for j, label in enumerate(row):
+            ax.text(j, i, label, ha="center", va="center", fontsize=7,
+                    color="white" if shares[i, j] > 0.6 else "black")
+    ax.set_xticks(range(len(runs)), list(runs), rotation=30, ha="right")
+    ax.set_yticks(range(len(faults)), faults, fontsize=8)
+    fig.colorbar(image, ax=ax, label="share of seeds that found the fault")
+    ax.set_title("Seeds that found each fault (k/n), median episodes to the first find", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 def violations_figure(runs: Mapping[str, Sequence[SeedRun]]) -> Figure:
     """Distinct (state, constraint) violations per seed: one box per agent, each seed a dot."""
     fig = Figure(figsize=(max(6, 1.6 * len(runs)), 4.5))
@@ -271,6 +306,8 @@ def write_benchmark_report(experiment_dir: Path | str) -> Path:
     lines += ["## Per fault: found in k of n seeds; median episodes and vehicle minutes to the first find", "",
               "Medians over the seeds that found the fault; `trig.` is the seeds in which it was triggered.", ""]
     lines += _table(["fault", *runs], fault_rows(runs, faults))
+    save(finds_figure(runs, faults), out / "finds.png")
+    lines += ["![deep faults found per agent](finds.png)", ""]
     save(survival_figure(runs, len(faults)), out / "survival.png")
     lines += ["## Survival curves", "", "![faults found vs episodes and vehicle time](survival.png)", ""]
     seeds = sorted({r.seed for seed_runs in runs.values() for r in seed_runs})
