@@ -43,7 +43,8 @@ declare -A PYTHON_MODULES=(
         tests/test_agents.py::test_registry_lists_the_builtin_agents tests/test_agents.py::test_random_agent_is_uniform_over_all_actions"
     [aitester:dqn_lstm]="aitester/agents/dqn_lstm.py | tests/test_agents.py::test_paper_hyperparameters_and_epsilon_schedule
         tests/test_agents.py::test_q_network_is_three_lstm_layers_of_ten_with_one_output_per_action
-        tests/test_agents.py::test_dqn_feeds_the_lstm_the_last_k_observations tests/test_dqn_learning.py"
+        tests/test_agents.py::test_dqn_feeds_the_lstm_the_last_k_observations tests/test_dqn_learning.py
+        tests/test_dqn_archive.py tests/test_checkpoints.py::test_load_checkpoint_restores_every_part_of_the_training_state"
     [uav-commands:observer]="uav_commands/observer.py | tests/test_observer.py"
     [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py | $(printf 'uav_commands.commands.xǁCommandSetǁ%s* ' \
         execute wait_for _check delay_sim_time)"
@@ -123,10 +124,15 @@ text += ("\n[tool.mutmut]\n"
          f"source_paths = {[f'src/{f}' for f in files]!r}\n"
          'also_copy = ["src", "README.md"]\n'
          f"pytest_add_cli_args_test_selection = {tests!r}\n"
-         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-q", "-x"]\n')
+         'pytest_add_cli_args = ["-p", "no:cacheprovider", "-p", "pytest_file_order", "-q", "-x"]\n'
+         # a mutant's tests are stopped after this many times their time on the unmutated code (wall clock: niced 19
+         # on a shared machine, a run slows down many times over when others start; mutmut's default is 15)
+         'timeout_multiplier = 60\n')
 open(path, "w").write(text)
 EOF
-    (cd "$dir" && PYTHONPATH=src nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN" "${functions[@]}" >"mutants-$module.log" 2>&1 ||
+    # bench/pytest_file_order.py: the tests mutmut names for a mutant run in file order (one flight, in order)
+    # OMP_NUM_THREADS: torch on one thread, as the CPU time limits of mutmut's runs assume
+    (cd "$dir" && OMP_NUM_THREADS=1 PYTHONPATH=src:$ROOT/bench nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN" "${functions[@]}" >"mutants-$module.log" 2>&1 ||
         { tail -20 "mutants-$module.log"; exit 1; }
      "$PY" - "$package" "mutants-$module" <<'EOF'
 import collections, json, pathlib, sys
@@ -151,7 +157,7 @@ EOF
      echo "surviving:"
      while read -r status name; do
          echo "  $status $name"
-         "$PY" -m mutmut show "$name" 2>/dev/null | grep -E '^[-+]([^-+]|$)' | sed 's/^/      /'
+         nice -n 19 "$PY" -m mutmut show "$name" 2>/dev/null | grep -E '^[-+]([^-+]|$)' | sed 's/^/      /'
      done <"mutants-$module/survivors.txt")
 }
 
