@@ -112,10 +112,19 @@ def _read_tcp_in_chunks(master: Any) -> None:
     """Make a pymavlink TCP link read whatever the socket holds instead of the next message's bytes_needed(),
     which costs two or more recv calls per message. The parser keeps the surplus and hands out the buffered
     messages on the next calls, as parse_buffer does; DroneKit's reader drains them all before it waits on the
-    socket again."""
+    socket again. While the parser's buffer holds at least the length of the message it expects next (after a
+    message: its header), the socket is not asked again (a recv that finds nothing raises and catches
+    BlockingIOError, once per message otherwise); if that message is not complete after all, recv_msg returns
+    nothing and DroneKit's reader waits on the socket for the rest."""
     if isinstance(master, mavutil.mavtcp):
         recv = master.recv
-        master.recv = lambda n=None: recv(TCP_RECV_CHUNK)
+
+        def recv_chunk(n: int | None = None) -> bytes:
+            parser = master.mav  # replaced when the link switches to MAVLink 2
+            if parser.buf_len() >= parser.expected_length:
+                return b""
+            return recv(TCP_RECV_CHUNK)
+        master.recv = recv_chunk
 
 
 class UastVehicle(dronekit.Vehicle):
@@ -518,7 +527,7 @@ class UastVehicle(dronekit.Vehicle):
                 0, 0, 0, 0, 0, 0))
         try:
             self.wait_wall(lambda: all(self._latest.get(name) is not before[name] for name in ARMABLE_MESSAGES),
-                           ACK_TIMEOUT, f"{' and '.join(ARMABLE_MESSAGES)} on request")
+                           TIME_STALL_TIMEOUT, f"{' and '.join(ARMABLE_MESSAGES)} on request")
             yield
         finally:
             if self.streams_as_read:

@@ -365,7 +365,8 @@ class Simulator:
         if due_by >= self.next_heartbeat:
             self.next_heartbeat = t + HEARTBEAT_PERIOD
             for link in self.links:
-                self._send_heartbeat(link)
+                if "HEARTBEAT" not in link.intervals:  # a HEARTBEAT stream replaces the 1 Hz one, as in ArduPilot
+                    self._send_heartbeat(link)
         if c.position_ok and not c.home_sent:
             c.home_sent = True
             # unrequested, as ArduPilot sends both when the EKF origin is set
