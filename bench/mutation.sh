@@ -37,7 +37,7 @@ declare -A PYTHON_MODULES=(
         x_load_phases x_sample_tally x_violations_by_state x_path_edges x_coverage x_first_violation \
         x_shortest_violations x_budget_violations x_fault_constraints x_fault_found_after x_compare \
         xǁPairedComparisonǁcells x_fault_discovery_cell x_seeds_spread x__fmt)"
-    [aitester:env]="aitester/env.py | tests/test_env.py tests/test_env_bookkeeping.py"
+    [aitester:env]="aitester/env.py | tests/test_env.py tests/test_env_info.py"
     [aitester:agents]="aitester/agents/__init__.py aitester/agents/base.py aitester/agents/random_agent.py
         aitester/agents/falsifier.py | tests/test_agent_choices.py tests/test_baselines.py
         tests/test_agents.py::test_registry_lists_the_builtin_agents tests/test_agents.py::test_random_agent_is_uniform_over_all_actions"
