@@ -73,6 +73,22 @@ class MarginsTest {
         assertAgrees(e, "Disarmed", s);
     }
 
+    /** The project's constraints guard their bounds with {@code implies} (the published ones use none). */
+    @ParameterizedTest(name = "{0} {1} {2} -> violated={3}")
+    @MethodSource("org.uast.modelhandler.ProjectTruthTableTest#cases")
+    void shouldSignEveryMarginByItsVerdictOnTheProjectTruthTables(ProjectTruthTableTest.Row row, String variant,
+            double value, boolean violated) {
+        ConstraintEvaluator e = ProjectTruthTableTest.evaluator();
+        Map<String, Double> s = ProjectTruthTableTest.nominal();
+        s.put(row.key(), value);
+        String state = row.state() == null ? "Climb_TurningLeft" : row.state();
+        ConstraintEvaluator.MarginResult m = assertAgrees(e, state, s);
+        assertEquals(violated, m.margins().get(row.id()) < 0, () -> row.id() + " " + variant + ": " + m);
+        if (row.elsewhere() != null) {
+            assertAgrees(e, row.elsewhere(), s);
+        }
+    }
+
     @Test
     void shouldSignEveryMarginByItsVerdictOnSeededRandomSamples() {
         ConstraintEvaluator e = Published.handler().evaluator();
