@@ -46,7 +46,7 @@ declare -A PYTHON_MODULES=(
         tests/test_agents.py::test_dqn_feeds_the_lstm_the_last_k_observations tests/test_dqn_learning.py
         tests/test_dqn_archive.py tests/test_checkpoints.py::test_load_checkpoint_restores_every_part_of_the_training_state"
     [uav-commands:observer]="uav_commands/observer.py | tests/test_observer.py"
-    [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py | $(printf 'uav_commands.commands.xǁCommandSetǁ%s* ' \
+    [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py tests/test_command_execute.py | $(printf 'uav_commands.commands.xǁCommandSetǁ%s* ' \
         execute wait_for _check delay_sim_time)"
 )
 MODULE_ORDER=(aitester:stats aitester:results aitester:report aitester:env aitester:agents aitester:dqn_lstm

@@ -1,0 +1,163 @@
+"""CommandSet's generic entry and its waits on the embedded simulator, in vehicle seconds, each test on a vehicle
+of its own (so that any of them runs alone): an unknown event or an empty window is refused before anything is
+sent; a refused verb is reported with the vehicle's answer; a verb's window lasts at least ``window`` and until
+the verb completes or its own timeout passes, and ends on a sample; ``wait_for`` returns once its condition has
+held for the minimum duration and otherwise fails after its timeout, saying what it reached;
+``delay_sim_time`` lets exactly the time asked for pass."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+from uast_testsupport import Flight, first_free_instance, start_flight
+
+from uav_commands import Outcome
+from uav_commands.commands import WAIT_STEP, Completion, flight_event
+from uav_commands.copter import CopterCommands
+from uav_commands.errors import WaitAltitudeTimeout, WaitTimeout
+from uav_commands.vehicles import EmbeddedVehicle
+
+pytestmark = pytest.mark.e2e
+EXACT = 1e-6
+"""Vehicle seconds: the embedded simulator runs in lockstep, so time advances exactly as granted."""
+
+
+class CopterWithTestVerbs(CopterCommands):
+    """ArduCopter's verbs and one more, ``Await``, that sends nothing and completes as the test says."""
+
+    def __init__(self, vehicle):
+        super().__init__(vehicle)
+        self.completion: Completion | None = None
+        self.refreshes: list[float] = []
+
+    @flight_event("Await")
+    def await_completion(self) -> Completion:
+        completion = self.completion
+        return Completion(completion.description, completion.done, completion.timeout,
+                          refresh=lambda: self.refreshes.append(self.vehicle.time_or_zero()))
+
+
+class FlightWithTestVerbs(Flight):
+    def __init__(self, simulator, vehicle):
+        super().__init__(simulator, vehicle)
+        self.commands = CopterWithTestVerbs(vehicle)
+
+
+@pytest.fixture
+def flight():
+    simulator = EmbeddedVehicle(instance=first_free_instance(range(20, 200)), speedup=0, seed=7)
+    f = start_flight(simulator, FlightWithTestVerbs)
+    yield f
+    f.vehicle.close()
+    f.simulator.stop()
+
+
+def await_until(flight, description: str, done_after: float, timeout: float, window: float):
+    """Fly ``Await`` completing ``done_after`` vehicle seconds after it was sent."""
+    start = flight.vehicle.vehicle_time()
+    flight.commands.completion = Completion(description, lambda: flight.vehicle.time_or_zero() >= start + done_after
+                                            - EXACT, timeout)
+    return flight.execute("Await", window=window)
+
+
+def assert_sampled_every_period_from(result, first: float, last: float) -> None:
+    expected = [first + 0.5 * k for k in range(round((last - first) / 0.5) + 1)]
+    assert result.sample_times == pytest.approx(expected, abs=EXACT)
+    assert len(result.samples) == len(expected)
+
+
+def test_an_unknown_event_or_an_empty_window_is_refused_before_anything_is_sent(flight):
+    before = flight.vehicle.vehicle_time()
+    with pytest.raises(ValueError) as refused:
+        flight.execute("Hover")
+    assert str(refused.value) == f"ArduCopter has no flight event 'Hover'; it has {sorted(flight.commands.events)}"
+    for window in (0.0, -1.0):
+        with pytest.raises(ValueError) as refused:
+            flight.execute("Arm", window=window)
+        assert str(refused.value) == f"window must be > 0 vehicle seconds, got {window}"
+    assert flight.vehicle.vehicle_time() == before and not flight.vehicle.armed
+
+
+def test_a_refused_verb_is_reported_with_the_vehicle_s_answer_and_its_window_still_sampled(flight):
+    result = flight.execute("Takeoff", window=1.0)  # disarmed on the ground: ArduCopter refuses
+    assert result.outcome is Outcome.REFUSED
+    assert result.message == "FAILED", result.message
+    # the refusal's reason may follow the ACK: the verb waited one check for it
+    assert result.t_accepted == pytest.approx(result.t_start + WAIT_STEP, abs=EXACT)
+    assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 1.0)
+    assert result.t_end == pytest.approx(result.t_accepted + 1.0, abs=EXACT)
+    assert (result.mode, result.armed, result.crashed) == ("GUIDED", False, False)  # Takeoff's mode was taken
+
+
+def test_a_verb_done_within_the_window_ends_with_the_window(flight):
+    result = await_until(flight, "the clock passed 1.2 s", done_after=1.2, timeout=10.0, window=3.0)
+    assert (result.outcome, result.message) == (Outcome.DONE, "the clock passed 1.2 s")
+    assert result.t_accepted == pytest.approx(result.t_start, abs=EXACT)  # Await sends nothing
+    assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 3.0)
+    assert result.t_end == pytest.approx(result.t_accepted + 3.0, abs=EXACT)
+
+
+def test_a_verb_done_after_the_window_extends_it_to_the_next_sample(flight):
+    result = await_until(flight, "the clock passed 4.2 s", done_after=4.2, timeout=10.0, window=3.0)
+    assert result.outcome is Outcome.DONE
+    assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 4.5)
+    assert result.t_end == pytest.approx(result.t_accepted + 4.5, abs=EXACT)
+
+
+def test_a_verb_never_done_times_out_at_its_own_timeout_with_its_setpoint_re_sent_before_every_check(flight):
+    result = await_until(flight, "the impossible", done_after=1e9, timeout=4.0, window=3.0)
+    assert (result.outcome, result.message) == (Outcome.TIMED_OUT, "Failed to attain the impossible within 4.0 s")
+    assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 4.0)
+    assert result.t_end == pytest.approx(result.t_accepted + 4.0, abs=EXACT)
+    assert len(flight.commands.refreshes) == round(4.0 / WAIT_STEP)  # before each check of the whole window
+
+
+def clock(flight):
+    """Vehicle seconds since the call, rounded to the millisecond."""
+    start = flight.vehicle.vehicle_time()
+    return lambda: round(flight.vehicle.vehicle_time() - start, 3)
+
+
+def test_wait_for_returns_once_the_condition_held_for_the_minimum_duration(flight):
+    commands = flight.commands
+    assert commands.wait_for("clock", "0.5 s", clock(flight), lambda t: t >= 0.5, timeout=5.0) == 0.5
+    assert commands.wait_for("clock", "0.5 s held 0.3 s", clock(flight), lambda t: t >= 0.5, timeout=5.0,
+                             minimum_duration=0.3) == 0.8
+    # a condition that stops holding starts its minimum duration again
+    assert commands.wait_for("clock", "an odd tenth held 0.2 s", clock(flight),
+                             lambda t: round(t * 10) % 2 == 1 or t >= 1.0, timeout=5.0,
+                             minimum_duration=0.2) == 1.2
+    assert commands.wait_for("clock", "no value yet", lambda: None if flight.vehicle.vehicle_time() < 0 else 1,
+                             lambda v: v == 1, timeout=1.0) == 1
+
+
+def test_wait_for_fails_after_its_timeout_saying_what_it_reached_and_logs_its_progress(flight, caplog):
+    refreshed = []
+    with caplog.at_level(logging.DEBUG, logger="uav_commands.commands"), pytest.raises(WaitAltitudeTimeout) as e:
+        flight.commands.wait_for("the clock", "forever", clock(flight), lambda t: False, timeout=2.0,
+                                 error=WaitAltitudeTimeout, refresh=lambda: refreshed.append(1))
+    assert str(e.value) == "Failed to attain the clock want forever, reached 2.1"
+    assert len(refreshed) == 21  # once per check, up to the one past the timeout
+    assert [r.getMessage() for r in caplog.records if r.name == "uav_commands.commands"] == [
+        "Wait the clock: want forever got 1.0 (1.0/2.0 s)", "Wait the clock: want forever got 2.0 (2.0/2.0 s)"]
+    with pytest.raises(WaitTimeout, match=r"^Failed to attain the clock want forever, reached 0.6$"):
+        flight.commands.wait_for("the clock", "forever", clock(flight), lambda t: False, timeout=0.5)
+
+
+def test_wait_for_refuses_a_minimum_duration_it_could_never_see(flight):
+    for minimum in (2.0, 3.0):
+        with pytest.raises(ValueError) as refused:
+            flight.commands.wait_for("clock", "x", clock(flight), lambda t: True, timeout=2.0,
+                                     minimum_duration=minimum)
+        assert str(refused.value) == f"minimum_duration ({minimum}) must be less than timeout (2.0)"
+
+
+def test_delay_sim_time_lets_exactly_that_much_vehicle_time_pass(flight, caplog):
+    start = flight.vehicle.vehicle_time()
+    with caplog.at_level(logging.DEBUG, logger="uav_commands.commands"):
+        flight.commands.delay_sim_time(1.5, "the EKF settles")
+        flight.commands.delay_sim_time(0.5)
+    assert flight.vehicle.vehicle_time() == pytest.approx(start + 2.0, abs=EXACT)
+    assert [r.getMessage() for r in caplog.records if r.name == "uav_commands.commands"] == [
+        "delaying 1.5 vehicle s (the EKF settles)", "delaying 0.5 vehicle s"]
