@@ -113,7 +113,11 @@ python_scores() {
     "$PY" - "$dir/pyproject.toml" "$module" "$files" "$tests" <<'EOF' || return 0
 import pathlib, sys
 path, module, files, tests = sys.argv[1], sys.argv[2], sys.argv[3].split(), sys.argv[4].split()
-tests = [t for t in tests if (pathlib.Path(path).parent / t.split("::")[0]).exists()]  # a revision before a test file existed
+def exists(test):  # at a revision before the test file, or the named test in it, existed, it is left out
+    file, _, name = test.partition("::")
+    file = pathlib.Path(path).parent / file
+    return file.exists() and (not name or f"def {name.split('[')[0]}(" in file.read_text())
+tests = [t for t in tests if exists(t)]
 if not tests:  # pytest without a selection would run every test of the repository, end-to-end ones too
     print(f"{pathlib.Path(path).parent.name:13} {' '.join(files):30} no unit tests at this revision: every mutant "
           "is a no-tests one")
