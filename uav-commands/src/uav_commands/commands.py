@@ -206,12 +206,13 @@ class CommandSet:
                     break
             # to the next sample instant, the completion checked every WAIT_STEP on the way, and the setpoint
             # re-sent as often, for the whole window (it must outlive the completion): one round trip in
-            # lockstep (UastVehicle.advance_through)
+            # lockstep (UastVehicle.advance_through); with nothing left to check or re-send, one grant
             checks = [min(now + WAIT_STEP, next_sample)]
             while checks[-1] < next_sample - 1e-6:
                 checks.append(min(checks[-1] + WAIT_STEP, next_sample))
-            v.advance_through(checks, before_each=completion.refresh if completion is not None else None,
-                              after_each=check)
+            refresh = completion.refresh if completion is not None else None
+            idle = refresh is None and (completion is None or done)
+            v.advance_through(checks, before_each=refresh, after_each=None if idle else check)
         if completion is None:
             outcome = Outcome.REFUSED
         elif done:

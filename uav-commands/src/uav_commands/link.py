@@ -362,7 +362,8 @@ class UastVehicle(dronekit.Vehicle):
         out at once. The simulator runs the grants back to back and takes what came after a grant at that
         grant's end, the instant it would have been paused at, so the flight is the same, bit for bit; and
         ``after_each`` runs in DroneKit's reader thread at each grant's closing SYSTEM_TIME, which comes after
-        every other message of that instant. All the targets cost one round trip instead of one each."""
+        every other message of that instant. All the targets cost one round trip instead of one each, and
+        without ``before_each`` and ``after_each`` one grant, to the last target: nothing happens at the others."""
         if not targets:
             return
         if not (self.lockstep and self.pipelined_grants):
@@ -375,6 +376,8 @@ class UastVehicle(dronekit.Vehicle):
                 if after_each is not None:
                     after_each()
             return
+        if before_each is None and after_each is None:
+            targets = targets[-1:]
         now = self.time_or_zero()
         self.check_link()
         with self._cond:
