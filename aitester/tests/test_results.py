@@ -194,6 +194,30 @@ def test_mismatched_samples_and_results_are_rejected(tmp_path):
     with RunWriter(tmp_path / "run", _config(tmp_path)) as w:
         with pytest.raises(ValueError, match=r"write_samples\(episode=0, step=3\): 2 samples but 1 results"):
             w.write_samples(0, 3, "Takeoff", [{}, {}], [_Evaluation((), ())])
+        with pytest.raises(ValueError, match=r"^write_samples\(episode=1, step=2\): 2 samples but 3 vehicle times$"):
+            w.write_samples(1, 2, "Takeoff", [{}, {}], [_Evaluation((), ())] * 2, t_vehicle=[1.0, 1.5, 2.0])
+
+
+def test_without_vehicle_times_each_sample_s_own_time_is_recorded(tmp_path):
+    run_dir = tmp_path / "run"
+    with RunWriter(run_dir, _config(tmp_path)) as w:
+        w.write_samples(0, 0, "Takeoff", [{"t_vehicle": 4.5, "UAV.thrust": 0.5}, {"UAV.thrust": 0.5}],
+                        [_Evaluation((), ())] * 2)
+    assert [s.t_vehicle for s in read_run(run_dir).samples] == [4.5, None]
+
+
+def test_non_finite_sample_values_and_margins_are_recorded_not_refused(tmp_path):
+    """A sensor reading NaN or infinity (the environment observes it as absent) and an infinite margin are
+    kept in samples.csv: nothing of a run is lost to a value JSON's standard has no literal for."""
+    import math
+    run_dir = tmp_path / "run"
+    with RunWriter(run_dir, _config(tmp_path)) as w:
+        w.write_samples(0, 0, "Takeoff", [{"UAV.thrust": math.nan, "Battery.level": math.inf}],
+                        [{"failed": ("C1",), "undefined": (), "margins": {"C1": -math.inf, "C2": math.nan}}],
+                        t_vehicle=[1.0])
+    (sample,) = read_run(run_dir).samples
+    assert math.isnan(sample.sample["UAV.thrust"]) and sample.sample["Battery.level"] == math.inf
+    assert sample.margins["C1"] == -math.inf and math.isnan(sample.margins["C2"])
 
 
 def test_margins_round_trip_in_constraint_order_with_undefined_as_null(tmp_path):
