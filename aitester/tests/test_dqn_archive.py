@@ -1,6 +1,7 @@
-"""The DQN+LSTM agent's files without a training run: the model archive (``save``/``load``) holds the policy, the
-episode count, the spaces and the hyperparameters, and loading refuses an archive that does not fit; a training
-checkpoint refuses a run whose spaces or hyperparameters differ, and a replay memory of another shape."""
+"""The DQN+LSTM agent without a training run: the Q-values it gives an observation, and its files. The model
+archive (``save``/``load``) holds the policy, the episode count, the spaces and the hyperparameters, and loading
+refuses an archive that does not fit; a training checkpoint refuses a run whose spaces or hyperparameters differ,
+and a replay memory of another shape."""
 
 from __future__ import annotations
 
@@ -41,8 +42,9 @@ class Env:
 
 def test_the_model_archive_gives_back_the_policy_its_counts_and_its_settings(tmp_path):
     saved = trained()
-    path = saved.save(tmp_path / "models" / "model.zip")
-    assert path == tmp_path / "models" / "model.zip" and not (tmp_path / "models" / "model.zip.tmp").exists()
+    path = saved.save(tmp_path / "run" / "models" / "model.zip")  # directories made as needed
+    assert path == tmp_path / "run" / "models" / "model.zip"
+    assert not (tmp_path / "run" / "models" / "model.zip.tmp").exists()
     with zipfile.ZipFile(path) as z:
         assert sorted(z.namelist()) == ["data.json", "policy.pth"]
         data = json.loads(z.read("data.json"))
@@ -83,8 +85,9 @@ def test_loading_refuses_an_archive_that_does_not_fit(tmp_path):
 
 
 def test_a_checkpoint_refuses_a_run_with_other_spaces_or_hyperparameters(tmp_path):
-    path = trained().save_checkpoint(tmp_path / "checkpoint.zip")
-    assert not (tmp_path / "checkpoint.zip.tmp").exists()
+    path = trained().save_checkpoint(tmp_path / "run" / "checkpoints" / "checkpoint.zip")
+    assert path == tmp_path / "run" / "checkpoints" / "checkpoint.zip"
+    assert not (tmp_path / "run" / "checkpoints" / "checkpoint.zip.tmp").exists()
     with zipfile.ZipFile(path) as z:
         assert sorted(z.namelist()) == ["data.json", "optimizer.pth", "policy.pth", "replay.npz", "rng.pth",
                                         "target.pth"]
@@ -111,3 +114,17 @@ def test_a_replay_memory_of_another_shape_is_refused_by_name():
     assert (restored.position, restored.size) == (1, 1) and restored.actions[0] == 1 and restored.terminated[0] == 1
     arrays["actions"][0] = 0  # the memory holds copies, not the arrays it was given
     assert restored.actions[0] == 1
+
+
+def test_action_values_are_the_q_values_of_the_sequence_predict_would_act_on():
+    agent = trained()
+    rng = np.random.default_rng(3)
+    first, second = rng.random(3, dtype=np.float32), rng.random(3, dtype=np.float32)
+    values, state = agent.action_values(first, None, True)
+    np.testing.assert_array_equal(state, np.stack([first, first]))  # the first observation repeated
+    np.testing.assert_array_equal(values, agent.q_values(state))
+    values, state = agent.action_values(second, state, False)
+    np.testing.assert_array_equal(state, np.stack([first, second]))
+    action, predicted = agent.predict(second, agent.action_values(first, None, True)[1], False, deterministic=True)
+    assert action == int(np.argmax(values))
+    np.testing.assert_array_equal(predicted, state)
