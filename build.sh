@@ -24,8 +24,15 @@ log() { printf '[build.sh] %s\n' "$*" >&2; }
 export MAVEN_OPTS="${MAVEN_OPTS:+$MAVEN_OPTS }-Djansi.noreset=true"
 
 python_packages() { echo "$ROOT/uav-sim" "$ROOT/uav-commands" "$ROOT/aitester" "$ROOT/gcs-cds"; }
-# aitester's ray extra too, so that the tests of experiments on Ray always run
-python_extras() { if [[ $1 == "$ROOT/aitester" ]]; then echo test,ray; else echo test; fi; }
+# aitester's ray extra too, so that the tests of experiments on Ray always run; uav-sim's build extra (Cython), so
+# that setup_compiled can rebuild its compiled modules
+python_extras() {
+    case $1 in
+        "$ROOT/aitester") echo test,ray ;;
+        "$ROOT/uav-sim") echo test,build ;;
+        *) echo test ;;
+    esac
+}
 
 setup_python() {
     # Re-install only when a package's metadata changed: the install is editable, so code changes need nothing.
@@ -43,10 +50,17 @@ setup_python() {
     echo "$want" >"$stamp"
 }
 
+# The simulator's compiled modules (uav-sim/setup.py, Cython): the editable install builds them, and this rebuilds
+# the ones whose .py or .pxd changed since (an unchanged module is not compiled again).
+setup_compiled() {
+    (cd "$ROOT/uav-sim" && "$VENV/bin/python" setup.py --quiet build_ext --inplace)
+}
+
 # Debian packages, each installed only when the program it provides is missing (program:package): Graphviz's
 # dot draws the report's state machines; chromium opens the HTML report in aitester/tests/test_report_html.py
-# and renders the GCS-CDS display for its image oracle, whose digits tesseract reads.
-debian_packages() { echo "dot:graphviz chromium:chromium tesseract:tesseract-ocr"; }
+# and renders the GCS-CDS display for its image oracle, whose digits tesseract reads; gcc compiles the simulator's
+# hot path (uav-sim/setup.py).
+debian_packages() { echo "dot:graphviz chromium:chromium tesseract:tesseract-ocr gcc:gcc"; }
 
 setup_debian() {
     local missing=() entry sudo=()
@@ -90,6 +104,7 @@ setup_web() {
 build() {
     setup_debian
     setup_python
+    setup_compiled
     setup_web
     setup_java
 }
