@@ -3,6 +3,7 @@ simulator: every window's samples start after its command was accepted and are l
 last one, and a state the step entered is judged by its invariants only once it has settled, as the model's
 settle file (shared-models/ArduCopter/ArduCopter.settle.json) says (docs/INTERFACES.md "Samples and windows")."""
 
+import json
 import os
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import pytest
 
 from aitester.config import gateway_constraints, system_files
 from aitester.gateway import DEFAULT_JAR, JAR_ENV
+from aitester.settle import settle_file
 
 pytestmark = pytest.mark.e2e
 
@@ -22,6 +24,8 @@ context ArduCopter
 -- Both fail on every sample, so that the verdicts show which samples each kind of constraint judged.
 inv S01_poshold_probe: self.oclIsInState(PositionHold) implies self.attitude.roll > 1000
 inv S02_everywhere_probe: self.attitude.roll > 1000
+inv S03_climb_probe: self.oclIsInState(Climb) implies self.attitude.roll > 1000
+inv S04_turning_left_probe: self.oclIsInState(TurningLeft) implies self.attitude.roll > 1000
 
 endpackage
 """
@@ -73,6 +77,31 @@ def test_a_state_is_judged_by_its_invariants_once_it_settled(flown):
         assert "S02_everywhere_probe" in verdict.failed, t
         assert ("S01_poshold_probe" in verdict.failed) is not still, (t, hold["t_accepted"], verdict)
     assert "S01_poshold_probe" in hold["failed"]
+
+
+STATE_PROBES = {"S01_poshold_probe": "PositionHold", "S03_climb_probe": "Climb", "S04_turning_left_probe": "TurningLeft"}
+"""Each probe that names a state, and the state (a part of a flattened state's path) it names."""
+
+
+@pytest.mark.parametrize("event", FLIGHT)
+def test_every_boundary_judges_the_entered_state_once_the_settle_file_says_it_settled(flown, event):
+    """At each boundary of the flight the step settles for the longest settle time of the parts of the next
+    state that the previous one has not (read here from the settle file itself); its samples taken earlier are
+    judged by no constraint that names a state, the later ones by those of the next state only."""
+    env, infos = flown
+    k = FLIGHT.index(event)
+    info = infos[k]
+    parts = {s["name"]: {*s["path"], *s["stereotypes"]} for s in env.model_info["states"]}
+    before = parts[infos[k - 1]["next_state"] if k else "Disarmed"]
+    entered = parts[info["next_state"]] - before
+    seconds = {name: entry["seconds"] for name, entry in json.loads(settle_file(MODEL).read_text())["settle"].items()}
+    assert info["settle"] == max((seconds.get(p, 0.0) for p in entered), default=0.0)
+    for t, verdict in zip(info["sample_times"], info["results"]):
+        settled = t - info["t_accepted"] >= info["settle"]
+        assert "S02_everywhere_probe" in verdict.failed, t
+        for probe, state in STATE_PROBES.items():
+            applies = state in parts[info["next_state"]]
+            assert (probe in verdict.failed) is (applies and settled), (event, t, info["t_accepted"], probe)
 
 
 def test_the_samples_of_a_turn_are_never_judged_as_the_hold_that_follows(flown):
