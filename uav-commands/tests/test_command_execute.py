@@ -10,15 +10,17 @@ from __future__ import annotations
 import logging
 
 import pytest
+from pymavlink import mavutil
 from uast_testsupport import Flight, first_free_instance, start_flight
 
 from uav_commands import Outcome
 from uav_commands.commands import WAIT_STEP, Completion, flight_event
 from uav_commands.copter import CopterCommands
-from uav_commands.errors import WaitAltitudeTimeout, WaitTimeout
+from uav_commands.errors import ActionError, WaitAltitudeTimeout, WaitTimeout
 from uav_commands.vehicles import EmbeddedVehicle
 
 pytestmark = pytest.mark.e2e
+mavlink = mavutil.mavlink
 EXACT = 1e-6
 """Vehicle seconds: the embedded simulator runs in lockstep, so time advances exactly as granted."""
 
@@ -36,6 +38,12 @@ class CopterWithTestVerbs(CopterCommands):
         completion = self.completion
         return Completion(completion.description, completion.done, completion.timeout,
                           refresh=lambda: self.refreshes.append(self.vehicle.time_or_zero()))
+
+    @flight_event("EnterAuto")
+    def enter_auto(self) -> Completion:
+        """AUTO, which ArduCopter refuses when armed without a mission, explaining why in two STATUSTEXTs."""
+        self.set_mode("EnterAuto", "AUTO")
+        return Completion("in AUTO", lambda: self.mode_name() == "AUTO", 1.0)
 
 
 class FlightWithTestVerbs(Flight):
@@ -90,12 +98,40 @@ def test_a_refused_verb_is_reported_with_the_vehicle_s_answer_and_its_window_sti
     assert (result.mode, result.armed, result.crashed) == ("GUIDED", False, False)  # Takeoff's mode was taken
 
 
+def test_a_refusal_the_vehicle_explains_names_the_result_and_every_reason(flight):
+    assert flight.execute("Arm", window=0.5).outcome is Outcome.DONE
+    result = flight.execute("EnterAuto", window=0.5)
+    reasons = "Auto: Missing Takeoff Cmd; Mode change to AUTO failed: init failed"
+    assert (result.outcome, result.message) == (Outcome.REFUSED, f"FAILED: {reasons}")
+    assert [(severity, text) for _, severity, text in result.statustexts] == [
+        ("CRITICAL", "Auto: Missing Takeoff Cmd"), ("WARNING", "Mode change to AUTO failed: init failed")]
+    with pytest.raises(ActionError) as refused:
+        flight.commands.command("Probe", {"fence": 1}, mavlink.MAV_CMD_DO_FENCE_ENABLE, 1)
+    assert (refused.value.result, refused.value.verb, refused.value.statustext) == ("UNSUPPORTED", "Probe", "")
+    assert str(refused.value) == "Probe(fence=1) refused with UNSUPPORTED"
+
+
+def test_speed_events_step_from_the_last_accepted_target(flight):
+    messages = [flight.execute(event, window=0.5).message
+                for event in ("IncreaseGroundspeed", "IncreaseGroundspeed", "DecreaseAirspeed")]
+    # WPNAV_SPEED (10 m/s) before any, then 2 m/s from the last target while the vehicle has not rebooted
+    assert messages == ["speed target 12.0 m/s accepted", "speed target 14.0 m/s accepted",
+                        "speed target 12.0 m/s accepted"]
+
+
 def test_a_verb_done_within_the_window_ends_with_the_window(flight):
     result = await_until(flight, "the clock passed 1.2 s", done_after=1.2, timeout=10.0, window=3.0)
     assert (result.outcome, result.message) == (Outcome.DONE, "the clock passed 1.2 s")
     assert result.t_accepted == pytest.approx(result.t_start, abs=EXACT)  # Await sends nothing
     assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 3.0)
     assert result.t_end == pytest.approx(result.t_accepted + 3.0, abs=EXACT)
+
+
+def test_a_window_lasts_three_vehicle_seconds_unless_told(flight):
+    start = flight.vehicle.vehicle_time()
+    flight.commands.completion = Completion("at once", lambda: True, 1.0)
+    result = flight.commands.execute("Await", flight.observer)
+    assert result.t_end == pytest.approx(start + 3.0, abs=EXACT) and len(result.samples) == 6
 
 
 def test_a_verb_done_after_the_window_extends_it_to_the_next_sample(flight):
