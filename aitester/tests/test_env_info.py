@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from aitester.env import SampleVerdict, UASTestEnv
@@ -74,13 +75,26 @@ def test_reset_reports_the_initial_state_its_first_sample_and_the_vehicle_seed_d
     env.reward_function = reward = Recording()
     obs, info = env.reset(seed=7)
     assert sorted(info) == ["action_mask", "samples", "state", "t_vehicle", "vehicle_seed"]
-    assert info["vehicle_seed"] == int(seeding.np_random(7)[0].integers(0, 2**31 - 1))
-    assert info["state"] == "Idle" and info["t_vehicle"] == 0.0 and reward.resets == 1
+    for seed in (7, 8):
+        assert env.reset(seed=seed)[1]["vehicle_seed"] == int(seeding.np_random(seed)[0].integers(0, 2**31 - 1))
+    obs, info = env.reset(seed=7)
+    reward.resets = 0
+    assert info["state"] == "Idle" and info["t_vehicle"] == 0.0 and reward.resets == 0
     assert info["action_mask"].tolist() == [1, 0, 0, 0, 0, 0] and info["action_mask"].dtype == np.int8
     assert len(info["samples"]) == 1 and info["samples"][0][BATTERY] == 100.0
     assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape
     env.step(ARM)
-    assert env.reset(seed=8)[1]["t_vehicle"] == 0.0 and vehicle.resets == 2 and reward.resets == 2
+    resets = vehicle.resets
+    assert env.reset(seed=8)[1]["t_vehicle"] == 0.0 and vehicle.resets == resets + 1 and reward.resets == 1
+
+
+def test_the_constructor_seed_seeds_the_first_reset_only():
+    env = make_toy_env(seed=5)
+    assert env.state == "Idle"  # before any reset: the initial state
+    assert env.observation_space == spaces.Box(0.0, 1.0, (6 + 2 * 9,), np.float32)
+    first, second = env.reset()[1]["vehicle_seed"], env.reset()[1]["vehicle_seed"]
+    assert first == int(seeding.np_random(5)[0].integers(0, 2**31 - 1))
+    assert second != first  # the generator goes on; it is not seeded again
 
 
 def test_an_incorrect_action_reports_that_nothing_was_flown():
@@ -114,6 +128,9 @@ def test_a_correct_action_reports_its_window_as_the_vehicle_flew_it():
     assert (r, terminated, truncated) == (1.0, False, False)
     assert reward.calls[-1] == {"correct": True, "next_state": "Ready", "failed": [], "margins": {},
                                 "terminated": False}
+    obs, *_, info = env.step(TAKEOFF)  # the frame holds the window's last sample (altitude from 0..100 m)
+    altitudes = [sample[ALT] for sample in info["samples"]]
+    assert obs[len(env.state_names)] == pytest.approx(altitudes[-1] / 100) and altitudes[-1] - altitudes[-2] > 0.5
 
 
 def test_without_sample_times_the_samples_are_taken_a_period_apart_from_the_start():
@@ -136,14 +153,35 @@ def test_a_window_without_samples_leaves_every_key_absent_in_the_next_frame():
             r.samples, r.sample_times = [], []
             return r
 
-    env = make_toy_env(vehicle=Silent())
+    gateway = FakeGateway()
+    env = make_toy_env(vehicle=Silent(), gateway=gateway, history=2)
     env.reward_function = reward = Recording()
-    env.reset(seed=1)
+    first = env.reset(seed=1)[0]
     obs, r, *_, info = env.step(ARM)
+    frame = len(obs) // 2
+    np.testing.assert_array_equal(obs[:frame], first[frame:])  # the older frame, then the new one
     n = len(env.state_names)
-    assert obs[:n].tolist() == [0, 1, 0, 0, 0, 0] and not obs[n:].any()
+    assert obs[frame:frame + n].tolist() == [0, 1, 0, 0, 0, 0] and not obs[frame + n:].any()
     assert info["results"] == [] and info["failed"] == () and r == 1.0
     assert reward.calls[-1]["margins"] == {}
+    assert gateway.calls == 0  # nothing to evaluate: no call to the gateway
+
+
+def test_a_vehicle_link_giving_only_the_required_fields_is_read_with_their_defaults():
+    """A VehicleLink's result needs outcome, samples, t_start and t_end; the rest has defaults (no message, no
+    sample times, accepted when sent, no STATUSTEXT, neither crashed nor in failsafe)."""
+    from types import SimpleNamespace
+
+    class Plain(FakeVehicle):
+        def execute(self, event, window):
+            r = super().execute(event, window)
+            return SimpleNamespace(outcome=r.outcome, samples=r.samples, t_start=r.t_start, t_end=r.t_end)
+
+    env = make_toy_env(vehicle=Plain())
+    env.reset(seed=1)
+    _, r, terminated, truncated, info = env.step(ARM)
+    assert (info["message"], info["sample_times"], info["t_accepted"], info["statustexts"]) == ("", None, 0.0, [])
+    assert (r, terminated, truncated, info["outcome"]) == (1.0, False, False, "DONE")
 
 
 def test_the_reward_is_told_the_window_violations_and_the_last_sample_margins():
@@ -254,6 +292,22 @@ def test_while_an_entered_state_settles_only_constraints_that_name_no_state_are_
                                                "seconds": {"High": 1.0}}
 
 
+def test_without_sample_times_the_settle_time_counts_from_the_start_a_period_per_sample(tmp_path):
+    class Unstamped(FakeVehicle):
+        def execute(self, event, window):
+            r = super().execute(event, window)
+            r.sample_times = []
+            return r
+
+    env = make_toy_env(gateway=FailingInHigh(settling_model(tmp_path, 1.5)), vehicle=Unstamped())
+    env.reset(seed=1)
+    env.step(ARM)
+    env.step(TAKEOFF)
+    info = env.step(CLIMB)[4]  # taken at 6.5, 7.0, 7.5, ...: the first two within 1.5 s of 6.0
+    assert info["sample_times"] is None
+    assert [r.failed for r in info["results"]] == [("C0",)] * 2 + [("C0", "C1")] * 4
+
+
 def test_a_constraint_undefined_in_one_sample_and_failed_in_another_is_reported_failed_only():
     class Flickering(FakeGateway):
         def evaluate(self, state, sample):
@@ -350,6 +404,24 @@ def test_a_machine_the_environment_cannot_fly_is_refused_naming_the_model_and_wh
         "toy.uml: transition Parked --takeoff--> Low names unknown source state 'Parked'")
     assert machine_error(lambda d: d["transitions"][1].update(event="jump")) == (
         "toy.uml: transition Ready --jump--> Low names unknown event 'jump'")
+
+
+def test_the_errors_name_the_model_file_given_else_the_one_described_else_a_question_mark():
+    d = describe()
+    d["states"][0]["initial"] = False
+    with pytest.raises(ValueError, match=r"^Copter.uml: the flattened state machine must have exactly one"):
+        UASTestEnv(model="Copter.uml", gateway=GatewayOf(d), vehicle=FakeVehicle())
+
+    class Grounded(FakeVehicle):
+        events = frozenset(FLIGHT_EVENTS.values()) - {"Disarm", "Land"}
+
+    with pytest.raises(ValueError, match=r"^Copter.uml: events with no flight-event stereotype that fake vehicle "
+                                         r"implements: land \['Land'\], disarm \['Disarm'\] \(it implements"):
+        UASTestEnv(model="Copter.uml", gateway=FakeGateway(), vehicle=Grounded())
+    anonymous = describe()
+    del anonymous["model_file"]
+    with pytest.raises(ValueError, match=r"^\?: events with no flight-event stereotype"):
+        make_toy_env(gateway=GatewayOf(anonymous), vehicle=Grounded())
 
 
 def test_an_event_the_vehicle_does_not_fly_is_refused_or_masked_as_asked(caplog):
