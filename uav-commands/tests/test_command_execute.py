@@ -8,6 +8,7 @@ held for the minimum duration and otherwise fails after its timeout, saying what
 from __future__ import annotations
 
 import logging
+import random
 
 import pytest
 from pymavlink import mavutil
@@ -54,7 +55,10 @@ class FlightWithTestVerbs(Flight):
 
 @pytest.fixture
 def flight():
-    simulator = EmbeddedVehicle(instance=first_free_instance(range(20, 200)), speedup=0, seed=7)
+    # a simulator per test: the free instances in random order, so that test sessions starting simulators at the
+    # same moment (mutation testing runs several) seldom race for the same port
+    instances = random.sample(range(20, 200), 180)
+    simulator = EmbeddedVehicle(instance=first_free_instance(instances), speedup=0, seed=7)
     f = start_flight(simulator, FlightWithTestVerbs)
     yield f
     f.vehicle.close()
@@ -87,10 +91,15 @@ def test_an_unknown_event_or_an_empty_window_is_refused_before_anything_is_sent(
     assert flight.vehicle.vehicle_time() == before and not flight.vehicle.armed
 
 
-def test_a_refused_verb_is_reported_with_the_vehicle_s_answer_and_its_window_still_sampled(flight):
-    result = flight.execute("Takeoff", window=1.0)  # disarmed on the ground: ArduCopter refuses
+def test_a_refused_verb_is_reported_with_the_vehicle_s_answer_and_its_window_still_sampled(flight, caplog):
+    with caplog.at_level(logging.INFO, logger="uav_commands.commands"):
+        result = flight.execute("Takeoff", window=1.0)  # disarmed on the ground: ArduCopter refuses
     assert result.outcome is Outcome.REFUSED
     assert result.message == "FAILED", result.message
+    assert [r.getMessage() for r in caplog.records if r.name == "uav_commands.commands"] == [
+        "Takeoff refused: Takeoff(altitude=10.0) refused with FAILED"]
+    # the observer's samples of the vehicle as it stayed: on the ground
+    assert all(sample["LocationGlobalRelative.altitude_AGL"] < 0.5 for sample in result.samples)
     # the refusal's reason may follow the ACK: the verb waited one check for it
     assert result.t_accepted == pytest.approx(result.t_start + WAIT_STEP, abs=EXACT)
     assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 1.0)
@@ -119,9 +128,13 @@ def test_speed_events_step_from_the_last_accepted_target(flight):
                         "speed target 12.0 m/s accepted"]
 
 
-def test_a_verb_done_within_the_window_ends_with_the_window(flight):
-    result = await_until(flight, "the clock passed 1.2 s", done_after=1.2, timeout=10.0, window=3.0)
+def test_a_verb_done_within_the_window_ends_with_the_window(flight, caplog):
+    with caplog.at_level(logging.DEBUG, logger="uav_commands.commands"):
+        result = await_until(flight, "the clock passed 1.2 s", done_after=1.2, timeout=10.0, window=3.0)
     assert (result.outcome, result.message) == (Outcome.DONE, "the clock passed 1.2 s")
+    done_at = result.t_accepted + 1.2
+    assert [r.getMessage() for r in caplog.records if r.name == "uav_commands.commands"] == [
+        f"Await done at {done_at:.2f} s: the clock passed 1.2 s"]
     assert result.t_accepted == pytest.approx(result.t_start, abs=EXACT)  # Await sends nothing
     assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 3.0)
     assert result.t_end == pytest.approx(result.t_accepted + 3.0, abs=EXACT)
