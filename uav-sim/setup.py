@@ -11,8 +11,10 @@ sys.path.insert(0, "src")
 from uav_sim.compiled import COMPILED  # noqa: E402  (the list the tests check, from the sources being built)
 
 # No contraction of a * b + c into one fused multiply-add (GCC's default where the CPU has one, e.g. arm64):
-# CPython rounds the product and the sum separately.
-FLOAT_FLAGS = ["-ffp-contract=off", "-fno-fast-math"]
+# CPython rounds the product and the sum separately. The libm functions that the modules cimport are called as
+# CPython's math module calls them, one call each: not merged (sin and cos of one angle into sincos) nor folded.
+FLOAT_FLAGS = ["-ffp-contract=off", "-fno-fast-math", "-fno-builtin-sin", "-fno-builtin-cos", "-fno-builtin-atan",
+               "-fno-builtin-atan2", "-fno-builtin-asin"]
 DIRECTIVES = {
     "language_level": 3,
     "annotation_typing": False,  # the .pxd files type what is compiled; the hints in the .py stay hints

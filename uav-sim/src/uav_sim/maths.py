@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import math
 
+# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
+from cython.cimports.libc.math import cos, sin, sqrt
+
 
 def wrap_pi(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -18,15 +21,15 @@ def sqrt_controller(error: float, p: float, accel: float) -> float:
         return error * p
     linear = accel / (p * p)
     if error > linear:
-        return math.sqrt(2.0 * accel * (error - linear / 2.0))
+        return sqrt(2.0 * accel * (error - linear / 2.0))
     if error < -linear:
-        return -math.sqrt(2.0 * accel * (-error - linear / 2.0))
+        return -sqrt(2.0 * accel * (-error - linear / 2.0))
     return error * p
 
 
 def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    cr, sr = cos(roll / 2), sin(roll / 2)
+    cp, sp = cos(pitch / 2), sin(pitch / 2)
+    cy, sy = cos(yaw / 2), sin(yaw / 2)
     return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)

@@ -3,6 +3,9 @@ LiPo battery. All randomness comes from the RNG passed in (seeded from SIM_SEED 
 from __future__ import annotations
 
 import math
+
+# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
+from cython.cimports.libc.math import cos, sin, sqrt
 import random
 from dataclasses import dataclass
 
@@ -22,14 +25,14 @@ class Home:
 def lat_lon_of(home: Home, n: float, e: float) -> tuple[float, float]:
     """Latitude and longitude (deg) of the point n, e metres north and east of home (flat earth near home)."""
     lat = home.lat + math.degrees(n / EARTH_RADIUS)
-    lon = home.lon + math.degrees(e / (EARTH_RADIUS * math.cos(math.radians(home.lat))))
+    lon = home.lon + math.degrees(e / (EARTH_RADIUS * cos(math.radians(home.lat))))
     return lat, lon
 
 
 def ne_of(home: Home, lat: float, lon: float) -> tuple[float, float]:
     """Metres north and east of home of a latitude and longitude (deg)."""
     n = math.radians(lat - home.lat) * EARTH_RADIUS
-    e = math.radians(lon - home.lon) * EARTH_RADIUS * math.cos(math.radians(home.lat))
+    e = math.radians(lon - home.lon) * EARTH_RADIUS * cos(math.radians(home.lat))
     return n, e
 
 
@@ -54,10 +57,10 @@ class Wind:
                ) -> tuple[float, float, float]:
         """The wind (m/s NED) at time t, the turbulence advanced by dt s."""
         to_rad = math.radians(from_deg + 180.0)
-        n, e = speed * math.cos(to_rad), speed * math.sin(to_rad)
+        n, e = speed * cos(to_rad), speed * sin(to_rad)
         if turbulence > 0.0:
             a = dt / self.TURB_TAU
-            s = turbulence * math.sqrt(2.0 * a)
+            s = turbulence * sqrt(2.0 * a)
             g = self.rng.gauss
             self.turb_n += -a * self.turb_n + s * g(0.0, 1.0)
             self.turb_e += -a * self.turb_e + s * g(0.0, 1.0)
@@ -66,7 +69,7 @@ class Wind:
             if t >= self.next_gust:
                 heading = self.rng.uniform(0.0, 2.0 * math.pi)
                 strength = self.rng.uniform(self.GUST_SPEED_MIN, self.GUST_SPEED_MAX)
-                self.gust_n, self.gust_e = strength * math.cos(heading), strength * math.sin(heading)
+                self.gust_n, self.gust_e = strength * cos(heading), strength * sin(heading)
                 self.gust_end = t + self.GUST_DURATION
                 self.next_gust = t + self.rng.uniform(self.GUST_INTERVAL_MIN, self.GUST_INTERVAL_MAX)
             if t < self.gust_end:

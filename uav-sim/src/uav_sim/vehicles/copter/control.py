@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import math
 
+# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
+from cython.cimports.libc.math import atan, cos, sin
+
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.world import DT, GRAVITY
 
@@ -96,8 +99,8 @@ class AttitudeController:
         q_t = clamp(g.ang_pit_p * e_pitch, -RATE_LIMIT_RP, RATE_LIMIT_RP)
         r_t = clamp(g.ang_yaw_p * e_yaw + yaw_rate_ff, -g.yaw_rate_max, g.yaw_rate_max)
         # Euler-rate to body-rate for the yaw term, so that a yawing vehicle stays level
-        cr, sr, cp = math.cos(roll), math.sin(roll), math.cos(pitch)
-        return p_t - math.sin(pitch) * r_t, cr * q_t + sr * cp * r_t, -sr * q_t + cr * cp * r_t
+        cr, sr, cp = cos(roll), sin(roll), cos(pitch)
+        return p_t - sin(pitch) * r_t, cr * q_t + sr * cp * r_t, -sr * q_t + cr * cp * r_t
 
     def mix(self, throttle: float, p_t: float, q_t: float, r_t: float, p: float, q: float, r: float,
             integrate: bool) -> list[float]:
@@ -223,9 +226,9 @@ class PositionController:
 
 def accel_to_lean(an: float, ae: float, yaw: float) -> tuple[float, float]:
     """Lean angles (roll, pitch) that produce a horizontal acceleration (m/s/s, NED) at a heading."""
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    cy, sy = cos(yaw), sin(yaw)
     fwd = an * cy + ae * sy
     right = -an * sy + ae * cy
-    pitch = math.atan(-fwd / GRAVITY)
-    roll = math.atan(right * math.cos(pitch) / GRAVITY)
+    pitch = atan(-fwd / GRAVITY)
+    roll = atan(right * cos(pitch) / GRAVITY)
     return roll, pitch

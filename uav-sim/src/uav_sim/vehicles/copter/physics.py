@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import math
 
+# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
+from cython.cimports.libc.math import asin, atan2, sqrt
+
 from uav_sim.maths import quat_from_euler
 from uav_sim.world import DT, GRAVITY
 
@@ -69,8 +72,8 @@ class Airframe:
         self.r21 = 2 * (y * z + w * x)
         self.r22 = 1 - 2 * (x * x + y * y)
         # once per rotation: the controllers, the rangefinder and the telemetry all read the angles every step
-        self._euler = (math.atan2(self.r21, self.r22), math.asin(max(-1.0, min(1.0, -self.r20))),
-                       math.atan2(self.r10, self.r00))
+        self._euler = (atan2(self.r21, self.r22), asin(max(-1.0, min(1.0, -self.r20))),
+                       atan2(self.r10, self.r00))
 
     def euler(self) -> tuple[float, float, float]:
         """Roll, pitch, yaw (rad) of the current attitude."""
@@ -100,7 +103,7 @@ class Airframe:
 
         # translational: thrust along -z body, drag on air-relative velocity
         an, ae, ad = self.vn - wind_n, self.ve - wind_e, self.vd - wind_d
-        air = math.sqrt(an * an + ae * ae + ad * ad)
+        air = sqrt(an * an + ae * ae + ad * ad)
         drag = DRAG_LINEAR + DRAG_QUADRATIC * air
         fn = -self.r02 * t_total - drag * an
         fe = -self.r12 * t_total - drag * ae
@@ -145,7 +148,7 @@ class Airframe:
         p, q, r = self.p * 0.5 * DT, self.q * 0.5 * DT, self.r * 0.5 * DT
         w, x, y, z = (w - x * p - y * q - z * r, x + w * p + y * r - z * q,
                       y + w * q - x * r + z * p, z + w * r + x * q - y * p)
-        norm = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+        norm = 1.0 / sqrt(w * w + x * x + y * y + z * z)
         self.qw, self.qx, self.qy, self.qz = w * norm, x * norm, y * norm, z * norm
         self._update_rotation()
 
