@@ -139,7 +139,7 @@ EOF
     (cd "$dir" && OMP_NUM_THREADS=1 PYTHONPATH=src:$ROOT/bench nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN" "${functions[@]}" >"mutants-$module.log" 2>&1 ||
         { tail -20 "mutants-$module.log"; exit 1; }
      "$PY" - "$package" "mutants-$module" <<'EOF'
-import collections, json, pathlib, sys
+import ast, collections, difflib, json, pathlib, sys
 from mutmut.stats import status_by_exit_code
 package, mutants = sys.argv[1], pathlib.Path(sys.argv[2])
 survivors = []
@@ -149,20 +149,33 @@ for meta in sorted(mutants.rglob("*.py.meta")):
     unchecked = counts.pop("not checked", 0)  # outside the functions measured (PYTHON_MODULES)
     for name, code in json.load(open(meta))["exit_code_by_key"].items():
         if status_by_exit_code[code] not in ("killed", "timeout", "not checked"):
-            survivors.append(f"{status_by_exit_code[code].replace(' ', '_')} {name}")
+            survivors.append((status_by_exit_code[code].replace(" ", "_"), name, meta.with_suffix("")))
     killed, total = counts["killed"] + counts["timeout"], sum(counts.values())
     file = str(meta.relative_to(mutants / "src")).removesuffix(".meta")
     print(f"{package:13} {file:30} {killed:4d}/{total:<4d} killed  {100 * killed / max(total, 1):5.1f} %  "
           f"(survived {counts['survived']}, no tests {counts['no tests']}, timeout {counts['timeout']}"
           + (f"; {unchecked} mutants of other functions not run" if unchecked else "") + ")")
-(mutants / "survivors.txt").write_text("".join(f"{line}\n" for line in survivors))
+(mutants / "survivors.txt").write_text("".join(f"{status} {name}\n" for status, name, _ in survivors))
+# each surviving mutant with the lines it changes, for docs/MUTATION.md's reasons: mutmut writes every mutant of
+# a function f into the mutated file as a function f__mutmut_<n> beside the original, f__mutmut_orig (which
+# `mutmut show` diffs, one slow process per mutant)
+print("surviving:")
+bodies = {}
+for source in {source for *_, source in survivors}:
+    lines = source.read_text().splitlines()
+    for node in ast.walk(ast.parse(source.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            bodies[source, node.name] = lines[node.lineno - 1:node.end_lineno]
+for status, name, source in survivors:
+    print(f"  {status} {name}")
+    mutant = name.rsplit(".", 1)[1]
+    original_name = mutant.split("__mutmut_")[0] + "__mutmut_orig"
+    changed = [line.replace(mutant, original_name) for line in bodies.get((source, mutant), [])]
+    for line in difflib.ndiff(bodies.get((source, original_name), []), changed):
+        if line.startswith(("- ", "+ ")):
+            print(f"      {line[0]}{line[2:]}")
 EOF
-     # each surviving mutant with the lines it changes, for docs/MUTATION.md's reasons
-     echo "surviving:"
-     while read -r status name; do
-         echo "  $status $name"
-         nice -n 19 "$PY" -m mutmut show "$name" 2>/dev/null | grep -E '^[-+]([^-+]|$)' | sed 's/^/      /'
-     done <"mutants-$module/survivors.txt")
+    )
 }
 
 for part in "${PARTS[@]}"; do
