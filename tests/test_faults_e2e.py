@@ -31,9 +31,9 @@ TABLE = json.loads((SHARED_MODELS / "ArduCopter" / "faults.json").read_text())["
 if not JAR.exists():
     pytest.skip(f"{JAR} is not built yet (./build.sh build)", allow_module_level=True)
 
-WINDOW = 8.0
-"""Seconds per event: the take-off window then covers the climb past the target (TAKEOFF_OVERSHOOT), and the
-arm window stays under the 10 s after which an armed copter on the ground disarms itself."""
+WINDOW = RunConfig.window
+"""Seconds per event: the window a run flies unless told otherwise (``aitester train``, ``random``,
+``experiment``), the one whose violations the multi-seed report counts as faults found."""
 
 TAKEOFF = ["armUAV", "takeoff"]
 EXPOSING = {
@@ -117,24 +117,6 @@ def test_the_fault_violates_a_listed_constraint_and_the_flight_without_it_none(g
     without = violated(gateway, EXPOSING[fault], [], tmp_path)
     assert with_fault & listed, f"{fault}: violated {sorted(with_fault)}, none of {sorted(listed)}"
     assert not without & listed, f"without {fault}: violated {sorted(without & listed)}"
-
-
-RUN_WINDOW = RunConfig.window
-"""The window a run flies unless told otherwise (``aitester train``, ``random``, ``experiment``): the one whose
-violations the multi-seed report counts as faults found."""
-FOUND_ONLY_IN_LONGER_WINDOWS = {
-    "TAKEOFF_OVERSHOOT": "the take-off's window ends on its first sample past 10 m, still climbing faster than "
-                         "C18's 3 m/s guard; the overshoot peaks in the next event's window (docs/AUDIT.md)",
-}
-
-
-@pytest.mark.parametrize("fault", [
-    pytest.param(f, marks=pytest.mark.xfail(strict=True, reason=FOUND_ONLY_IN_LONGER_WINDOWS[f]))
-    if f in FOUND_ONLY_IN_LONGER_WINDOWS else f for f in sorted(EXPOSING)])
-def test_the_fault_is_found_at_the_window_runs_fly(gateway, fault, tmp_path):
-    listed = set(TABLE[fault]["constraints"])
-    found = violated(gateway, EXPOSING[fault], [fault], tmp_path, RUN_WINDOW)
-    assert found & listed, f"{fault} at {RUN_WINDOW} s windows: violated {sorted(found)}, none of {sorted(listed)}"
 
 
 @pytest.mark.parametrize("fault", sorted(DEEP_FLIGHTS))

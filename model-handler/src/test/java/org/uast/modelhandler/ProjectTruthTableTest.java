@@ -14,6 +14,7 @@ import java.util.stream.Stream;
 import org.junit.jupiter.api.Test;
 import org.junit.jupiter.params.ParameterizedTest;
 import org.junit.jupiter.params.provider.Arguments;
+import org.junit.jupiter.params.provider.CsvSource;
 import org.junit.jupiter.params.provider.MethodSource;
 
 /**
@@ -237,6 +238,23 @@ class ProjectTruthTableTest {
         s.put("Velocity.vz", -3.001);
         ConstraintEvaluator.Result fast = evaluator().evaluate("TakeOff", s);
         assertFalse(fast.failed().contains(row.id()) || fast.undefined().contains(row.id()), fast::toString);
+    }
+
+    /**
+     * C18 counts the height a climbing take-off still needs to stop at 1 m/s/s (climb^2 / 2), so that one arriving
+     * too fast to stop below 12 m (TAKEOFF_OVERSHOOT) fails as it arrives; a descending sample adds nothing.
+     */
+    @ParameterizedTest(name = "vz {0} at {1} m -> violated={2}")
+    @CsvSource({
+        "-2.0, 10.0, false", "-2.0, 10.001, true", "-2.5, 8.875, false", "-2.5, 8.876, true",
+        "-1.0, 11.5, false", "-1.0, 11.501, true", "1.0, 12.0, false", "1.0, 12.001, true", "-3.001, 20.0, false"})
+    void shouldCountTheStoppingHeightOfAClimbingTakeOff(double vz, double altitude, boolean violated) {
+        Map<String, Double> s = nominal();
+        s.put("Velocity.vz", vz);
+        s.put("LocationGlobalRelative.altitude_AGL", altitude);
+        ConstraintEvaluator.MarginResult r = evaluator().evaluateMargins("TakeOff", s);
+        assertEquals(violated, r.verdicts().failed().contains("C18_takeoff_altitude"), r::toString);
+        assertEquals(violated, r.margins().get("C18_takeoff_altitude") < 0, r::toString);
     }
 
     static Stream<Row> takeOffClimbRows() {
