@@ -515,25 +515,24 @@ class UastVehicle(dronekit.Vehicle):
     @contextlib.contextmanager
     def armable_telemetry(self) -> Iterator[None]:
         """:data:`ARMABLE_MESSAGES` streamed every 0.1 s. Not streamed before (in lockstep), they are asked for
-        as of the paused time on entry (MAV_CMD_REQUEST_MESSAGE, their arrival waited for: one round trip), and
-        no longer streamed after the exit with :attr:`streams_as_read`: nothing else reads them."""
-        if self._armable_streamed:
-            yield
-            return
-        self._send_intervals(ARMABLE_MESSAGES, STREAM_INTERVAL_US)
-        self._armable_streamed = True
-        with self._cond:
-            before = {name: self._latest.get(name) for name in ARMABLE_MESSAGES}
-        for name in ARMABLE_MESSAGES:
-            self.send_mavlink(self.message_factory.command_long_encode(
-                0, 0, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, getattr(mavlink, f"MAVLINK_MSG_ID_{name}"),
-                0, 0, 0, 0, 0, 0))
+        as of the paused time on entry (MAV_CMD_REQUEST_MESSAGE, their arrival waited for: one round trip); in
+        lockstep with :attr:`streams_as_read` they are no longer streamed after the exit: nothing else reads
+        them."""
         try:
-            self.wait_wall(lambda: all(self._latest.get(name) is not before[name] for name in ARMABLE_MESSAGES),
-                           TIME_STALL_TIMEOUT, f"{' and '.join(ARMABLE_MESSAGES)} on request")
+            if not self._armable_streamed:
+                self._send_intervals(ARMABLE_MESSAGES, STREAM_INTERVAL_US)
+                self._armable_streamed = True
+                with self._cond:
+                    before = {name: self._latest.get(name) for name in ARMABLE_MESSAGES}
+                for name in ARMABLE_MESSAGES:
+                    self.send_mavlink(self.message_factory.command_long_encode(
+                        0, 0, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, getattr(mavlink, f"MAVLINK_MSG_ID_{name}"),
+                        0, 0, 0, 0, 0, 0))
+                self.wait_wall(lambda: all(self._latest.get(name) is not before[name] for name in ARMABLE_MESSAGES),
+                               TIME_STALL_TIMEOUT, f"{' and '.join(ARMABLE_MESSAGES)} on request")
             yield
         finally:
-            if self.streams_as_read:
+            if self.lockstep and self.streams_as_read:
                 self._send_intervals(ARMABLE_MESSAGES, -1)
                 self._armable_streamed = False
 
