@@ -13,7 +13,6 @@ import os
 from pathlib import Path
 
 import pytest
-from uast_testsupport import first_free_instance
 
 from aitester.config import SHARED_MODELS, RunConfig, gateway_constraints, system_files
 from aitester.env import UASTestEnv
@@ -86,8 +85,10 @@ def gateway():
 
 
 def violated(gateway, events, faults, tmp_path, window=WINDOW) -> set[str]:
+    # no instance named: the environment reserves a free one under its lock file (aitester.instances), never one
+    # whose lock another session's run holds before its simulator has bound the port
     env = UASTestEnv(MODEL, CONSTRAINTS, gateway=gateway, seed=1, faults=faults, window=window,
-                     max_episode_steps=len(events) + 1, instance=first_free_instance(range(40, 200)))
+                     max_episode_steps=len(events) + 1)
     try:
         log = fly_script(env, events, tmp_path / "flight.csv", seed=1, printer=None)
     finally:
