@@ -14,7 +14,7 @@ FLIGHT = os.path.join(os.path.dirname(__file__), "all_modes_flight.py")
 
 
 def test_the_copter_step_is_compiled_from_the_current_sources():
-    assert compiled.not_current() == []
+    assert compiled.not_current() == [], "build them: ./build.sh build"
 
 
 def test_compiled_and_interpreted_steps_give_the_same_state_at_every_step():
