@@ -140,6 +140,14 @@ def test_resume_keeps_the_runs_reward_and_a_run_recorded_without_one_paid_eq_1(t
         RunWriter(run_dir, {**_config(tmp_path), "reward": "novelty"}, resume=True)
     with RunWriter(run_dir, {**_config(tmp_path), "reward": "paper"}, resume=True) as w:
         assert w.completed_episodes() == [0]
+    guided = tmp_path / "guided"
+    with RunWriter(guided, {**_config(tmp_path), "reward": "novelty"}) as w:  # the reward recorded in run.json
+        _fly(w, 0)
+    with pytest.raises(ValueError, match="cannot resume with reward 'paper', the run was started with reward "
+                                         "'novelty' \\(pass --reward novelty\\)"):
+        RunWriter(guided, {**_config(tmp_path), "reward": "paper"}, resume=True)
+    with RunWriter(guided, {**_config(tmp_path), "reward": "novelty"}, resume=True) as w:
+        assert w.completed_episodes() == [0]
 
 
 def test_new_run_refuses_a_directory_with_episodes(tmp_path):
