@@ -10,7 +10,7 @@ last line ``episodes_per_hour=<n>``.
 
     .venv/bin/python bench/episodes.py [--agent dqn-lstm|masked-random] [--episodes 6] [--steps 60] [--seed 1]
                                        [--faults A,B] [--profile DIR] [--num-envs 1,2]
-                                       [--compare-round-trips | --compare-streams]
+                                       [--compare-round-trips | --compare-streams | --compare-checks]
 
 ``--compare-round-trips`` flies each measured episode twice in one run, on one simulator and gateway: with one
 lockstep round trip per grant (``UastVehicle.pipelined_grants`` off, how every grant was waited for before the
@@ -19,7 +19,9 @@ and run directory; it prints both ways' figures, whether they flew the same epis
 two DQN+LSTM agents share torch's random state), and the ratios new/old side by side. ``--compare-streams`` does
 the same with all the telemetry streamed every 0.1 s, as before (``UastVehicle.streams_as_read`` off), against
 streamed only when read (the sample-only messages at the sample instants, the armable ones while waiting until
-armable).
+armable, the completion checks' ones at the sample instants once a window has nothing left to check);
+``--compare-checks`` streamed when read but the completion checks' messages every 0.1 s throughout
+(``UastVehicle.checks_at_samples`` off), against all of it.
 
 ``--num-envs 1,2`` (masked-random only) runs the workload in ``gymnasium.vector.AsyncVectorEnv`` instead, one
 process per environment with its own simulator and its own gateway, once per count given, and prints each
@@ -194,6 +196,7 @@ class Pass:
     label: str
     pipelined: bool = True
     streams_as_read: bool = True
+    checks_at_samples: bool = True
     wall: float = 0.0
     steps: int = 0
     vehicle_time: float = 0.0
@@ -234,6 +237,7 @@ class Flyer:
         vehicle = self.env._link._vehicle
         vehicle.pipelined_grants = self.figures.pipelined
         vehicle.streams_as_read = self.figures.streams_as_read
+        vehicle.checks_at_samples = self.figures.checks_at_samples
         if processes is None:
             run_episode(self.recorder, self.agent, episode, learn=self.learn)
             return
@@ -302,9 +306,12 @@ def main() -> int:
                          help="also fly the episodes with one lockstep round trip per grant (as before pipelining)")
     compare.add_argument("--compare-streams", action="store_true",
                          help="also fly the episodes with all telemetry every 0.1 s (as before)")
+    compare.add_argument("--compare-checks", action="store_true",
+                         help="also fly the episodes with the completion checks' telemetry every 0.1 s throughout")
     args = p.parse_args()
     baseline = ([Pass("round_trip_per_grant", pipelined=False)] if args.compare_round_trips
-                else [Pass("streams_every_0.1s", streams_as_read=False)] if args.compare_streams else [])
+                else [Pass("streams_every_0.1s", streams_as_read=False)] if args.compare_streams
+                else [Pass("checks_every_0.1s", checks_at_samples=False)] if args.compare_checks else [])
     faults = tuple(f for f in args.faults.split(",") if f)
     if args.num_envs:
         if args.agent != "masked-random" or args.profile or baseline:

@@ -90,3 +90,25 @@ def test_StuckRangefinderReadsWhatItReadWhenSwitchedOnWhetherOrNotAnyoneListened
     on_ground = of(listened, "RANGEFINDER")[0].distance
     assert late and all(m.distance == on_ground for m in late)
     assert math.isclose(on_ground, 0.2, abs_tol=0.05)  # RNGFND1_MIN_CM
+
+
+def test_StreamSetAgainWhilePausedFallsDueOneIntervalLaterAndANewOneAtOnce(sim):
+    """Paused, a client sets the interval of ATTITUDE, which streams already, to 0.5 s (uav_commands does so at a
+    sample instant, for the samples that follow): its next message is the one 0.5 s later, not one of the next
+    physics step, which no sample reads. LOCAL_POSITION_NED, switched off and on again, starts with that step."""
+    p = sim(seed=1)
+    g = Gcs(p.port, rate_hz=10)
+    try:
+        _set_interval(g, "SYSTEM_TIME", 0)  # only the grants' own, which end them after every other message
+        g.advance(1.0)
+        _set_interval(g, "LOCAL_POSITION_NED", 0)
+        g.advance(0.3)
+        t0 = g.boot_ms()
+        _set_interval(g, "ATTITUDE", 2)
+        _set_interval(g, "LOCAL_POSITION_NED", 10)
+        msgs = g.advance(1.0)
+    finally:
+        g.close()
+    assert [m.time_boot_ms - t0 for m in of(msgs, "ATTITUDE")] == [500, 1000]
+    local = [m.time_boot_ms - t0 for m in of(msgs, "LOCAL_POSITION_NED")]
+    assert local == [round(1000 * 0.005)] + list(range(100, 1001, 100)), local

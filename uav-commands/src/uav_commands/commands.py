@@ -191,28 +191,35 @@ class CommandSet:
 
         taken = 0  # sample instants t_accepted + k * period passed so far
         next_sample = t_accepted + observer.period
-        while True:
-            now = v.vehicle_time()
-            check()
-            if now >= next_sample - 1e-6:
-                # the window ends on a sample, so the last sample shows the state the verb ended in
-                samples.append(observer.sample())
-                times.append(now)
-                # instants a free-running vehicle's time jumped over are skipped, never sampled twice
-                taken = max(taken + 1, math.floor((now - t_accepted) / observer.period + 1e-6))
-                next_sample = t_accepted + (taken + 1) * observer.period
-                ended = done or completion is None or now >= deadline or observer.crashed
-                if now >= t_accepted + window - 1e-6 and ended:
-                    break
-            # to the next sample instant, the completion checked every WAIT_STEP on the way, and the setpoint
-            # re-sent as often, for the whole window (it must outlive the completion): one round trip in
-            # lockstep (UastVehicle.advance_through); with nothing left to check or re-send, one grant
-            checks = [min(now + WAIT_STEP, next_sample)]
-            while checks[-1] < next_sample - 1e-6:
-                checks.append(min(checks[-1] + WAIT_STEP, next_sample))
-            refresh = completion.refresh if completion is not None else None
-            idle = refresh is None and (completion is None or done)
-            v.advance_through(checks, before_each=refresh, after_each=None if idle else check)
+        try:
+            while True:
+                now = v.vehicle_time()
+                check()
+                if now >= next_sample - 1e-6:
+                    # the window ends on a sample, so the last sample shows the state the verb ended in
+                    samples.append(observer.sample())
+                    times.append(now)
+                    # instants a free-running vehicle's time jumped over are skipped, never sampled twice
+                    taken = max(taken + 1, math.floor((now - t_accepted) / observer.period + 1e-6))
+                    next_sample = t_accepted + (taken + 1) * observer.period
+                    ended = done or completion is None or now >= deadline or observer.crashed
+                    if now >= t_accepted + window - 1e-6 and ended:
+                        break
+                # to the next sample instant, the completion checked every WAIT_STEP on the way, and the setpoint
+                # re-sent as often, for the whole window (it must outlive the completion): one round trip in
+                # lockstep (UastVehicle.advance_through); with nothing left to check or re-send, one grant
+                checks = [min(now + WAIT_STEP, next_sample)]
+                while checks[-1] < next_sample - 1e-6:
+                    checks.append(min(checks[-1] + WAIT_STEP, next_sample))
+                refresh = completion.refresh if completion is not None else None
+                checked = completion is not None and not done
+                if not checked:  # only the samples read the telemetry up to the window's last sample
+                    last = max(taken + 1, math.ceil((window - 1e-6) / observer.period))
+                    v.stream_checks(until=t_accepted + last * observer.period)
+                idle = refresh is None and not checked
+                v.advance_through(checks, before_each=refresh, after_each=None if idle else check)
+        finally:
+            v.stream_checks()  # every 0.1 s again for what follows: the next verb, a wait, a caller's own reads
         if completion is None:
             outcome = Outcome.REFUSED
         elif done:

@@ -82,9 +82,12 @@ class Link:
         self.closed = False
 
     def set_interval(self, name: str, interval: float, now: float) -> None:
+        """Stream ``name`` every ``interval`` s (none for 0). A new stream falls due at once (with the next step);
+        one already streamed falls due ``interval`` after ``now``: a client that changes its interval or phase
+        while paused gets no message of the next step, which it did not ask for and already has the instant of."""
         if interval > 0:
+            self.next_due[name] = now + interval if name in self.intervals else now
             self.intervals[name] = interval
-            self.next_due[name] = now
         else:
             self.intervals.pop(name, None)
             self.next_due.pop(name, None)
