@@ -130,3 +130,26 @@ def test_a_deep_fault_violates_a_listed_constraint_only_once_its_trigger_held(ga
     assert not latent & listed, f"{fault}: {missing} (trigger missed) violated {sorted(latent & listed)}"
     for events in (exposing, missing):
         assert not fault_free(events) & listed, f"without {fault}: {events} violated {sorted(fault_free(events) & listed)}"
+
+
+FAULT_FREE_ANOMALIES = {  # a fault-free Random flight of seed 1 (episode) that violated constraints: why it no longer does
+    "RTL after a speed change (episode 66)": (
+        ["armUAV", "increaseThrust", "increaseAlt", "turnRight", "startLoiter", "increaseSpeed", "increaseAlt",
+         "moveForward", "increaseAlt", "holdSpeed", "changePitch", "holdSpeed", "increaseGroundspeed", "increaseAlt",
+         "increaseGroundspeed", "flyCircle", "turnRight", "RTL", "disarmUAV"],
+        "C19/C20 at 12.1-13.8 m/s: RTL flew home at the 16 m/s of increaseGroundspeed, not at WPNAV_SPEED's 10"),
+    "GUIDED entered in a fast descent (episode 78)": (
+        ["armUAV", "increaseThrust", "holdAlt", "decreaseThrust", "turnLeft", "startLoiter"],
+        "C08/C46/C40 at 90 deg on the ground: GUIDED stopped a 6.9 m/s descent at WPNAV_ACCEL_Z alone and it tipped "
+        "over on impact"),
+}
+
+
+@pytest.mark.parametrize("flight", sorted(FAULT_FREE_ANOMALIES))
+def test_a_fault_free_flight_that_once_violated_now_violates_nothing(gateway, flight, tmp_path):
+    """Judged by the constraints a run loads by default (``aitester random``, ``experiment``), whose violations
+    the report counts."""
+    events, why = FAULT_FREE_ANOMALIES[flight]
+    run_files = {str(f.resolve()) for f in DEFAULT_CONSTRAINTS}
+    run_constraints = {c["id"] for c in gateway.describe()["constraints"] if str(Path(c["file"]).resolve()) in run_files}
+    assert violated(gateway, events, [], tmp_path) & run_constraints == set(), why

@@ -3,7 +3,8 @@ cimport cython
 
 from uav_sim.maths cimport clamp, sqrt_controller, wrap_pi
 
-cdef double DT, GRAVITY, RATE_LIMIT_RP, YAW_RATE_ERROR_FILTER_HZ, ACCEL_Z_ERROR_FILTER_HZ, ACCEL_XY_MAX
+cdef double DT, GRAVITY, RATE_LIMIT_RP, YAW_RATE_ERROR_FILTER_HZ, ACCEL_Z_ERROR_FILTER_HZ, ACCEL_XY_MAX, OVERSPEED_GAIN_Z
+cdef double ACCEL_Z_DOWN_MAX
 
 cdef class Gains:
     cdef public double ang_rll_p, ang_pit_p, ang_yaw_p, yaw_rate_max, angle_max, posxy_p, velxy_p, velxy_i
@@ -47,8 +48,8 @@ cdef class PositionController:
     cpdef void reset_z(self, double alt, double climb)
     @cython.locals(err=double, want=double)
     cpdef void shape_z_to(self, double goal_alt, double up, double down, double accel)
-    @cython.locals(step=double)
-    cpdef void shape_z_rate(self, double want_climb, double accel)
+    @cython.locals(gain=double, rise=double, fall=double)
+    cpdef void shape_z_rate(self, double want_climb, double accel, double up=*, double down=*)
     @cython.locals(cmd_climb=double, accel_target=double, err_cmss=double, alpha=double, thr=double, g=Gains)
     cpdef double throttle(self, double alt, double climb, double accel_up, double tilt_cos, bint integrate)
 

@@ -19,6 +19,8 @@ RATE_LIMIT_RP = math.radians(360.0)  # rad/s, roll/pitch rate demand limit of th
 YAW_RATE_ERROR_FILTER_HZ = 0.0  # no error filter: the simulated gyro is clean enough
 ACCEL_Z_ERROR_FILTER_HZ = 20.0  # PSC_ACCZ_FLTE default
 ACCEL_XY_MAX = 9.0  # m/s/s horizontal acceleration limit before the lean-angle limit
+OVERSPEED_GAIN_Z = 2.0  # POSCONTROL_OVERSPEED_GAIN_Z of ArduCopter's AC_PosControl
+ACCEL_Z_DOWN_MAX = 7.5  # m/s/s, AC_PosControl::input_vel_accel_z's bound on a downward setpoint acceleration
 
 
 class Gains:
@@ -203,11 +205,22 @@ class PositionController:
     def shape_z_to(self, goal_alt: float, up: float, down: float, accel: float) -> None:
         err = goal_alt - self.talt
         want = clamp(sqrt_controller(err, self.gains.posz_p, accel), -down, up)
-        self.shape_z_rate(want, accel)
+        self.shape_z_rate(want, accel, up, down)
 
-    def shape_z_rate(self, want_climb: float, accel: float) -> None:
-        step = accel * DT
-        self.tclimb += clamp(want_climb - self.tclimb, -step, step)
+    def shape_z_rate(self, want_climb: float, accel: float, up: float = 0.0, down: float = 0.0) -> None:
+        """Move the climb-rate setpoint towards ``want_climb`` at ``accel``. A setpoint faster than the mode's
+        limits (``up``, ``down`` m/s; 0: no limit), such as the climb or descent a mode inherits as it is entered,
+        changes at ``accel`` times twice its speed over the limit (AC_PosControl::calculate_overspeed_gain), downwards
+        at most ACCEL_Z_DOWN_MAX: a descent of 7 m/s entered into GUIDED stops within metres, not over the 25 m
+        WPNAV_ACCEL_Z would take."""
+        gain = 1.0
+        if down > 0.0 and self.tclimb < -down:
+            gain = OVERSPEED_GAIN_Z * -self.tclimb / down
+        elif up > 0.0 and self.tclimb > up:
+            gain = OVERSPEED_GAIN_Z * self.tclimb / up
+        rise = accel * gain * DT
+        fall = min(accel * gain, ACCEL_Z_DOWN_MAX) * DT
+        self.tclimb += clamp(want_climb - self.tclimb, -fall, rise)
         self.talt += self.tclimb * DT
 
     def throttle(self, alt: float, climb: float, accel_up: float, tilt_cos: float, integrate: bool) -> float:

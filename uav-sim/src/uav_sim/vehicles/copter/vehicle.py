@@ -447,12 +447,15 @@ class Copter(Vehicle):
     def _throttle_stick(self) -> float:
         return clamp((self.rc_in(3) - 1000.0) / 1000.0, 0.0, 1.0)
 
+    def _pilot_speeds(self) -> tuple[float, float]:
+        """The pilot's climb and descent limits, m/s (PILOT_SPEED_DN 0: PILOT_SPEED_UP)."""
+        p = self.params.values
+        return p["PILOT_SPEED_UP"] * CM, (p["PILOT_SPEED_DN"] or p["PILOT_SPEED_UP"]) * CM
+
     def _pilot_climb(self) -> float:
         """ALT_HOLD/LOITER/POSHOLD climb rate from the throttle stick, m/s."""
-        p = self.params.values
-        dz = p["THR_DZ"]
-        up = p["PILOT_SPEED_UP"] * CM
-        dn = (p["PILOT_SPEED_DN"] or p["PILOT_SPEED_UP"]) * CM
+        dz = self.params.values["THR_DZ"]
+        up, dn = self._pilot_speeds()
         v = self.rc_in(3) - 1500.0
         if abs(v) <= dz:
             return 0.0
@@ -527,7 +530,7 @@ class Copter(Vehicle):
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
         elif mode == CIRCLE:
             yaw_rate, yaw_hold = self._run_circle(n, e, yaw)
-            pc.shape_z_rate(self._pilot_climb(), accel_z)
+            pc.shape_z_rate(self._pilot_climb(), accel_z, *self._pilot_speeds())
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
         elif mode == FLIP:
             return self._run_flip(roll, pitch, yaw)
@@ -555,7 +558,7 @@ class Copter(Vehicle):
         rate = self._pilot_climb()
         if self.land_complete and rate <= 0.0:
             return False
-        self.pos.shape_z_rate(rate, self.params.values["PILOT_ACCEL_Z"] * CM)
+        self.pos.shape_z_rate(rate, self.params.values["PILOT_ACCEL_Z"] * CM, *self._pilot_speeds())
         return True
 
     def _auto_yaw(self, yaw: float, travel_n: float, travel_e: float) -> tuple[float, bool]:
@@ -598,34 +601,37 @@ class Copter(Vehicle):
         elif self.guided == "vel":
             tvn, tve, tvd = self.target if self.t - self.guided_t <= timeout else (0.0, 0.0, 0.0)
             pc.shape_xy_vel(tvn, tve, accel)
-            pc.shape_z_rate(clamp(-tvd, -self.speed_dn, self.speed_up), accel_z)
+            pc.shape_z_rate(clamp(-tvd, -self.speed_dn, self.speed_up), accel_z, self.speed_up, self.speed_dn)
         elif self.guided == "att":
             r_t, p_t, y_t, thrust = self.att_target
             if self.t - self.guided_t > timeout:
                 r_t, p_t, thrust = 0.0, 0.0, 0.5
             rate = (thrust - 0.5) * 2.0 * (self.speed_up if thrust >= 0.5 else self.speed_dn)
-            pc.shape_z_rate(rate, accel_z)
+            pc.shape_z_rate(rate, accel_z, self.speed_up, self.speed_dn)
             pc.reset_xy(n, e, vn, ve)
             self.att.yaw_target = y_t
             return r_t, p_t, 0.0, True, None
         else:
             pc.shape_xy_vel(0.0, 0.0, accel)
-            pc.shape_z_rate(0.0, accel_z)
+            pc.shape_z_rate(0.0, accel_z, self.speed_up, self.speed_dn)
         yaw_rate, hold = self._auto_yaw(yaw, travel_n, travel_e)
         roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
         return roll_t, pitch_t, yaw_rate, hold, None
 
     def _run_rtl(self, n, e, alt, yaw, accel, accel_z) -> float:
         pc, p = self.pos, self.params.values
-        speed = p["RTL_SPEED"] * CM or self.wp_speed
+        # ModeRTL::init (AC_WPNav::wp_and_spline_init(RTL_SPEED)): home at RTL_SPEED, else WPNAV_SPEED, climbing and
+        # descending at WPNAV_SPEED_UP/DN, whatever a DO_CHANGE_SPEED had set for GUIDED before
+        speed = (p["RTL_SPEED"] or p["WPNAV_SPEED"]) * CM
+        up, down = p["WPNAV_SPEED_UP"] * CM, p["WPNAV_SPEED_DN"] * CM
         if self.rtl_stage == "climb":
             pc.shape_xy_vel(0.0, 0.0, accel)
-            pc.shape_z_to(self.rtl_alt, self.speed_up, self.speed_dn, accel_z)
+            pc.shape_z_to(self.rtl_alt, up, down, accel_z)
             if abs(pc.talt - self.rtl_alt) < 0.05:
                 self.rtl_stage = "return"
         elif self.rtl_stage == "return":
             pc.shape_xy_to(0.0, 0.0, speed, accel)
-            pc.shape_z_to(self.rtl_alt, self.speed_up, self.speed_dn, accel_z)
+            pc.shape_z_to(self.rtl_alt, up, down, accel_z)
             if math.hypot(pc.tn, pc.te) < 0.05 and math.hypot(pc.tvn, pc.tve) < 0.05:
                 self.rtl_stage, self.rtl_stage_t = "loiter", self.t
             want = math.atan2(-e, -n)
@@ -633,12 +639,12 @@ class Copter(Vehicle):
                 return clamp(wrap_pi(want - self.att.yaw_target) * 2.0, -1.0, 1.0)
         elif self.rtl_stage == "loiter":
             pc.shape_xy_to(0.0, 0.0, speed, accel)
-            pc.shape_z_rate(0.0, accel_z)
+            pc.shape_z_rate(0.0, accel_z, up, down)
             if self.t - self.rtl_stage_t >= p["RTL_LOIT_TIME"] / 1000.0:
                 self.rtl_stage = "final" if p["RTL_ALT_FINAL"] > 0 else "land"
         elif self.rtl_stage == "final":
             pc.shape_xy_to(0.0, 0.0, speed, accel)
-            pc.shape_z_to(p["RTL_ALT_FINAL"] * CM, self.speed_up, self.speed_dn, accel_z)
+            pc.shape_z_to(p["RTL_ALT_FINAL"] * CM, up, down, accel_z)
         else:
             pc.shape_xy_to(0.0, 0.0, speed, accel)
             self._land_descent(alt)
