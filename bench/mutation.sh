@@ -5,7 +5,7 @@
 #
 # PIT (Maven profile -Pmutation of model-handler/pom.xml) on the model handler's components evaluator, flattener
 # and instances (the instance model), one PIT run each (JAVA_COMPONENTS below), niced 19, one thread; mutmut on
-# aitester (modules env, agents, stats, report, results) and uav-commands (commands, observer). Prints the
+# aitester (modules stats, results, report, env, agents, dqn_lstm) and uav-commands (observer, commands). Prints the
 # mutation score (killed / mutants) per package and module and where the reports are. Slow (hours on two shared
 # cores for everything): not part of ./build.sh test. It works in a git worktree of HEAD
 # ($MUTATION_WORKTREE, default ../uast-mutation beside the checkout), so that neither Maven's target/ nor
@@ -13,7 +13,8 @@
 # MUTATION_REVISION=<commit> measures an earlier commit instead (give it another MUTATION_WORKTREE).
 # mutmut measures one module at a time (e.g. `bench/mutation.sh aitester:stats,results`), niced 19, on
 # $MUTATION_CHILDREN processes (default 1), with that module's own fast unit tests (PYTHON_MODULES below), in
-# its own mutants-<module>/ directory of the worktree's package, which mutmut keeps to re-test only what changed.
+# its own mutants-<module>/ directory of the worktree's package, which mutmut keeps to re-test only what changed
+# (an edited test file re-tests every function its tests reach; another selection, everything).
 # A mutant in a function no selected test calls counts as "no tests": not killed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
