@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import io
 import json
+import pickle
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -121,7 +122,13 @@ def _torch_bytes(obj: Any) -> bytes:
 
 
 def _torch_load(archive: zipfile.ZipFile, name: str) -> Any:
-    return torch.load(io.BytesIO(archive.read(name)), weights_only=False)
+    # weights_only: a shared model archive is input from elsewhere, and a full unpickler would run whatever
+    # code it names; tensors, numbers, strings and containers are all that an archive of ours holds.
+    try:
+        return torch.load(io.BytesIO(archive.read(name)), weights_only=True)
+    except pickle.UnpicklingError as e:
+        raise ValueError(f"{archive.filename}: {name} holds more than tensors and plain values, "
+                         f"refused (it could run code when loaded): {str(e).splitlines()[0]}") from None
 
 
 @register_agent
