@@ -136,12 +136,18 @@ def test_a_constraint_undefined_in_every_sample_of_its_states_is_not_evaluated(t
     assert report.sample_tally(run)["Takeoff"] == report.StateTally(2, Counter(), Counter(C1=1, C3=2))
 
 
-def test_the_testing_budget_counts_training_and_evaluation_together(tmp_path):
+def experiment_whose_training_found_more(tmp_path):
+    """The toy experiment, AITester's training having found (Takeoff, C1), also found in evaluation, and
+    (Takeoff, C4), found only there."""
     exp = experiment(tmp_path)
     shutil.rmtree(exp / "aitester-train")
-    # AITester's training found (Takeoff, C1), also found in evaluation, and (Takeoff, C4), found only here.
     write_run(exp / "aitester-train", tmp_path, "train", "dqn_lstm",
               [[ARM, ("takeoff", "Armed", "Takeoff", True, [["C1"], ["C4"]])], [ARM]])
+    return exp
+
+
+def test_the_testing_budget_counts_training_and_evaluation_together(tmp_path):
+    exp = experiment_whose_training_found_more(tmp_path)
     budget = section(report.write_report(exp, mar_window=2).read_text(), "## Testing budget")
     assert "| AITester | aitester-train | 2 | 2 | 2 | 2 |" in budget
     assert "| AITester | aitester-eval | 3 | 5 | 3 | 10 |" in budget
@@ -152,10 +158,7 @@ def test_the_testing_budget_counts_training_and_evaluation_together(tmp_path):
 
 def test_the_testing_budget_counts_the_seeded_faults_each_phase_and_the_whole_budget_found(tmp_path):
     """A fault found only in training and one found only in evaluation are both found by the whole budget."""
-    exp = experiment(tmp_path)
-    shutil.rmtree(exp / "aitester-train")
-    write_run(exp / "aitester-train", tmp_path, "train", "dqn_lstm",
-              [[ARM, ("takeoff", "Armed", "Takeoff", True, [["C1"], ["C4"]])], [ARM]])
+    exp = experiment_whose_training_found_more(tmp_path)
     (tmp_path / "faults.json").write_text(json.dumps({"faults": {
         "TAKEOFF_FAULT": {"constraints": ["C4"]},   # violated in AITester's training only
         "HOVER_FAULT": {"constraints": ["C2"]},     # in AITester's evaluation only

@@ -131,22 +131,18 @@ def test_resume_refuses_another_seed(tmp_path):
         RunWriter(run_dir, _config(tmp_path, seed=2), resume=True)
 
 
-def test_resume_keeps_the_runs_reward_and_a_run_recorded_without_one_paid_eq_1(tmp_path):
+@pytest.mark.parametrize("recorded, started, other", [
+    (None, "paper", "novelty"),      # recorded before run.json held the reward: it paid Eq. 1
+    ("novelty", "novelty", "paper")])  # the reward recorded in run.json
+def test_resume_keeps_the_runs_reward_and_a_run_recorded_without_one_paid_eq_1(tmp_path, recorded, started, other):
     run_dir = tmp_path / "run"
-    with RunWriter(run_dir, _config(tmp_path)) as w:  # recorded before run.json held the reward
+    config = _config(tmp_path) if recorded is None else {**_config(tmp_path), "reward": recorded}
+    with RunWriter(run_dir, config) as w:
         _fly(w, 0)
-    with pytest.raises(ValueError, match="cannot resume with reward 'novelty', the run was started with reward "
-                                         "'paper' \\(pass --reward paper\\)"):
-        RunWriter(run_dir, {**_config(tmp_path), "reward": "novelty"}, resume=True)
-    with RunWriter(run_dir, {**_config(tmp_path), "reward": "paper"}, resume=True) as w:
-        assert w.completed_episodes() == [0]
-    guided = tmp_path / "guided"
-    with RunWriter(guided, {**_config(tmp_path), "reward": "novelty"}) as w:  # the reward recorded in run.json
-        _fly(w, 0)
-    with pytest.raises(ValueError, match="cannot resume with reward 'paper', the run was started with reward "
-                                         "'novelty' \\(pass --reward novelty\\)"):
-        RunWriter(guided, {**_config(tmp_path), "reward": "paper"}, resume=True)
-    with RunWriter(guided, {**_config(tmp_path), "reward": "novelty"}, resume=True) as w:
+    with pytest.raises(ValueError, match=f"cannot resume with reward '{other}', the run was started with reward "
+                                         f"'{started}' \\(pass --reward {started}\\)"):
+        RunWriter(run_dir, {**_config(tmp_path), "reward": other}, resume=True)
+    with RunWriter(run_dir, {**_config(tmp_path), "reward": started}, resume=True) as w:
         assert w.completed_episodes() == [0]
 
 

@@ -2,6 +2,7 @@
 frame."""
 from __future__ import annotations
 
+import pytest
 from uav_sim_testkit import mavlink, of
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
@@ -65,15 +66,17 @@ def test_BattMonitorZeroReportsNoBattery(gcs):
     assert of(g.advance(2.0), "SYS_STATUS")[-1].battery_remaining >= 90
 
 
-def test_OnlyTheQuadXFrameArms(gcs):
+@pytest.mark.parametrize("name, other, quad_x", [("FRAME_TYPE", 0, 1),    # plus
+                                                  ("FRAME_CLASS", 2, 1)])  # hexa
+def test_OnlyTheQuadXFrameArms(gcs, name, other, quad_x):
     g = gcs(seed=3)
     g.advance(5.0)
     assert g.set_mode("GUIDED") == ACCEPTED
-    assert g.param_set("FRAME_TYPE", 0) == 0  # plus
+    assert g.param_set(name, other) == other
     assert g.arm() == mavlink.MAV_RESULT_FAILED
     g.advance(0.1)
     assert "Arm: Check firmware or FRAME_CLASS" in g.texts
-    g.param_set("FRAME_TYPE", 1)
+    g.param_set(name, quad_x)
     assert g.arm() == ACCEPTED
 
 
@@ -89,15 +92,6 @@ def test_GcsFailsafeWaitsForFsGcsTimeout(gcs):
     hover_with_heartbeats(g, 4, every=0)
     assert "GCS Failsafe" in g.texts and g.last["HEARTBEAT"].custom_mode == 6  # RTL
 
-
-def test_AnotherFrameClassRefusesToArm(gcs):
-    g = gcs(seed=3)
-    g.advance(5.0)
-    assert g.set_mode("GUIDED") == ACCEPTED
-    assert g.param_set("FRAME_CLASS", 2) == 2  # hexa
-    assert g.arm() == mavlink.MAV_RESULT_FAILED
-    g.advance(0.1)
-    assert "Arm: Check firmware or FRAME_CLASS" in g.texts
 
 
 def test_ParametersTheSimulatorWouldNotActOnAreNotServed(gcs):
