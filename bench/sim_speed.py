@@ -4,6 +4,7 @@ plane: take-off, loiter, circle), and its launch-to-armable time; ArduPilot SITL
 speed-ups when ARDUPILOT_SITL (copter) or ARDUPILOT_SITL_PLANE (plane) is set.
 
     .venv/bin/python bench/sim_speed.py [--vehicle copter|plane] [--speedup 20 0] [--seconds 60] [--seed 1]
+                                        [--cpus 1,2]
     ARDUPILOT_SITL=/work/sitl/bin/arducopter .venv/bin/python bench/sim_speed.py
     ARDUPILOT_SITL_PLANE=/work/sitl/bin/arduplane .venv/bin/python bench/sim_speed.py --vehicle plane
 
@@ -14,10 +15,21 @@ embedded simulator's vehicle seconds per wall second while flying at speed-up 0 
 ``vehicle_s_per_cpu_s`` is the vehicle seconds from armable to the end per CPU second of the simulator's process:
 on a loaded machine the wall-time figures measure the load, this one the simulator; the load average is printed
 before the last line.
+
+``--cpus 1,2`` measures the embedded simulator once per count given, the vehicle "on one core" and "on both
+cores": this process (DroneKit's client, whose threads share one GIL) and the simulator it starts (one thread)
+pinned together to the first N CPUs this process may run on (``os.sched_setaffinity``, inherited by the
+simulator's process and DroneKit's threads). Beside each count's flying ``realtime_factor`` it prints the CPU
+microseconds per vehicle second of the simulator and of the client, and ``cpu_bound_rtf``: the real-time factor
+those CPU costs allow on N idle cores, vehicle seconds / max((simulator + client CPU s) / N, simulator CPU s,
+client CPU s), which does not depend on the load (each process runs on one core at a time; it leaves out the wake-up
+latencies, so the flying figure on idle cores is below it). The last line is then the last count's flying
+``realtime_factor`` at speed-up 0.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import socket
 import sys
@@ -161,9 +173,11 @@ def fly_plane(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) ->
 FLIGHTS = {"copter": fly_copter, "plane": fly_plane}
 
 
-def measure(label: str, start, stop, connection: str, seconds: float, kind: str, pid) -> dict[str, float]:
+def measure(label: str, start, stop, connection: str, seconds: float, kind: str, pid,
+            cpus: int | None = None) -> dict[str, float]:
     """Launch (``start``), connect DroneKit, wait armable, fly; figures of one configuration. ``pid()``: the
-    vehicle's process id once started."""
+    vehicle's process id once started; ``cpus``: the CPUs this process and the vehicle are pinned to, for
+    ``cpu_bound_rtf``."""
     w0 = time.monotonic()
     start()
     try:
@@ -177,10 +191,18 @@ def measure(label: str, start, stop, connection: str, seconds: float, kind: str,
                 raise RuntimeError(f"{label}: not armable after {armable.vehicle_s:.0f} vehicle s")
             figures = {"launch_s": launched, "launch_to_armable_s": time.monotonic() - w0,
                        "armable_at_vehicle_s": clock.now}
-            process = psutil.Process(pid())
-            cpu0, t0 = sum(process.cpu_times()[:2]), clock.now
+            process, client = psutil.Process(pid()), psutil.Process()
+            cpu0, client0, t0 = sum(process.cpu_times()[:2]), sum(client.cpu_times()[:2]), clock.now
             phases = FLIGHTS[kind](vehicle, clock, seconds)
-            figures["vehicle_s_per_cpu_s"] = (clock.now - t0) / max(sum(process.cpu_times()[:2]) - cpu0, 1e-9)
+            vehicle_s = clock.now - t0
+            vehicle_cpu = max(sum(process.cpu_times()[:2]) - cpu0, 1e-9)
+            client_cpu = max(sum(client.cpu_times()[:2]) - client0, 1e-9)
+            figures["vehicle_s_per_cpu_s"] = vehicle_s / vehicle_cpu
+            if cpus is not None:
+                figures["vehicle_cpu_us_per_vehicle_s"] = 1e6 * vehicle_cpu / vehicle_s
+                figures["client_cpu_us_per_vehicle_s"] = 1e6 * client_cpu / vehicle_s
+                figures["cpu_bound_rtf"] = vehicle_s / max((vehicle_cpu + client_cpu) / cpus, vehicle_cpu,
+                                                           client_cpu)
         finally:
             vehicle.close()
     finally:
@@ -194,6 +216,23 @@ def measure(label: str, start, stop, connection: str, seconds: float, kind: str,
 
 def report(label: str, figures: dict[str, float]) -> None:
     print(f"{label}: " + " ".join(f"{k}={v:.1f}" for k, v in figures.items()), flush=True)
+
+
+@contextlib.contextmanager
+def pinned(cpus: int | None):
+    """This process (and the processes and threads it starts meanwhile) on the first ``cpus`` CPUs it may run on;
+    None leaves it as it is."""
+    if cpus is None:
+        yield
+        return
+    allowed = os.sched_getaffinity(0)
+    if cpus > len(allowed):
+        raise SystemExit(f"--cpus {cpus}: this process may run on {len(allowed)} CPUs only ({sorted(allowed)})")
+    os.sched_setaffinity(0, sorted(allowed)[:cpus])
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, allowed)
 
 
 def free(port: int) -> bool:
@@ -225,7 +264,11 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="vehicle seconds of the ground, hover and circle phases")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--vehicle", choices=sorted(FLIGHTS), default="copter")
+    ap.add_argument("--cpus", metavar="N[,N...]",
+                    help="the embedded simulator and this client pinned to N CPUs, once per N given (1,2: one core, "
+                         "both cores)")
     args = ap.parse_args()
+    cpu_counts = [int(n) for n in args.cpus.split(",")] if args.cpus else [None]
     kind = args.vehicle
     sitl_variable, sitl_model = SITL_ENVIRONMENT[kind]
     sitl = os.environ.get(sitl_variable)
@@ -235,15 +278,22 @@ def main() -> int:
               f"{' '.join(f'{k}={v}' for k, v in BENCH_PARAMETERS[kind].items())}")
     flying_rtf: dict[float, float] = {}
     for speedup in args.speedup:
-        instance = free_embedded_instance()
-        sim = EmbeddedVehicle(instance=instance, speedup=speedup, seed=args.seed, home=DEFAULT_HOME, lockstep=False,
-                              vehicle=kind)
-        print(f"config: vehicle=uav-sim --vehicle {kind} instance={instance} speedup={speedup:g} lockstep=off "
-              f"seed={args.seed} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
-        figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind,
-                          lambda: sim.process.pid)
-        report(f"uav-sim speedup={speedup:g}", figures)
-        flying_rtf[speedup] = figures["flying_rtf"]
+        for cpus in cpu_counts:
+            instance = free_embedded_instance()
+            sim = EmbeddedVehicle(instance=instance, speedup=speedup, seed=args.seed, home=DEFAULT_HOME,
+                                  lockstep=False, vehicle=kind)
+            on = "" if cpus is None else f" cpus={cpus}"
+            print(f"config: vehicle=uav-sim --vehicle {kind} instance={instance} speedup={speedup:g} lockstep=off "
+                  f"seed={args.seed} client=dronekit rate={STREAM_RATE}Hz{on} phases=[{phases}]", flush=True)
+            with pinned(cpus):
+                figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind,
+                                  lambda: sim.process.pid, cpus)
+            report(f"uav-sim speedup={speedup:g}{on}", figures)
+            if cpus is not None:
+                print(f"cpus={cpus}: realtime_factor={figures['flying_rtf']:.1f} (flying, wall) "
+                      f"cpu_bound_rtf={figures['cpu_bound_rtf']:.1f} (CPU) speedup={speedup:g} "
+                      f"load_average={os.getloadavg()[0]:.1f}", flush=True)
+            flying_rtf[speedup] = figures["flying_rtf"]
         if not sitl:
             print(f"config: vehicle=ardupilot-sitl skipped ({sitl_variable} not set)", flush=True)
             continue
