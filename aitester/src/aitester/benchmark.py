@@ -75,13 +75,34 @@ class BenchmarkAgent:
     core: bool = True
     """one of the comparisons the target is about (AITester and the baselines of the method); the others (the SB3
     agents) are flown after every core run, so that a benchmark cut short has the core comparison whole."""
+    exploration: str | None = None
+    """how a ``dqn-lstm`` agent's epsilon falls over the budget, one of :data:`EXPLORATIONS`."""
+
+
+EXPLORATIONS = ("tenth-exponential", "budget-linear")
+"""The epsilon schedules of the benchmark's DQN agents (:func:`exploration_hyperparameters`):
+``tenth-exponential`` decays exponentially with a constant of a tenth of the episode budget (the experiment's
+scaling of Table 3: epsilon 0.09 at episode 50 of 200, 0.017 at 100); ``budget-linear`` falls linearly from 1
+to its floor at the run's last episode, so that exploration lasts the whole test budget."""
+
+
+def exploration_hyperparameters(exploration: str, episodes: int) -> dict:
+    """The ``DQNArgs`` fields that give a run of ``episodes`` episodes the schedule ``exploration``."""
+    if exploration == "tenth-exponential":
+        from aitester.experiment import SHORT_BUDGET_EPSILON_DECAY_SHARE
+        return {"epsilon_decay": max(1.0, SHORT_BUDGET_EPSILON_DECAY_SHARE * episodes)}
+    if exploration == "budget-linear":
+        return {"epsilon_schedule": "linear", "epsilon_floor_episode": max(1, episodes - 1)}
+    raise ValueError(f"exploration {exploration!r}: expected one of {EXPLORATIONS}")
 
 
 AITESTER = "aitester"
 AGENTS = (
-    BenchmarkAgent(AITESTER, "dqn-lstm", "novelty", "AITester: the paper's DQN+LSTM with the guided (novelty) reward"),
+    BenchmarkAgent(AITESTER, "dqn-lstm", "novelty", "AITester: the paper's DQN+LSTM with the guided (novelty) reward",
+                   exploration="tenth-exponential"),
     BenchmarkAgent("random", "random", "paper", "Random over all events (the paper's baseline)"),
-    BenchmarkAgent("aitester-paper", "dqn-lstm", "paper", "the paper's DQN+LSTM with its Eq. 1 reward, as published"),
+    BenchmarkAgent("aitester-paper", "dqn-lstm", "paper", "the paper's DQN+LSTM with its Eq. 1 reward, as published",
+                   exploration="tenth-exponential"),
     BenchmarkAgent("masked-random", "masked-random", "paper", "Random over the events correct in the state"),
     BenchmarkAgent("falsifier", "falsifier", "novelty", "(1+1) EA over event sequences guided by the margins"),
     BenchmarkAgent("sb3-dqn", "sb3-dqn", "novelty", "Stable-Baselines3 DQN through the registry, guided reward",
@@ -92,7 +113,13 @@ AGENTS = (
                    "SB3-contrib RecurrentPPO (LSTM policy) through the registry, guided reward", core=False),
 )
 """The benchmark's testers, in the order of the report (and of a seed's runs)."""
-BY_NAME = {a.name: a for a in AGENTS}
+EXPLORATION_VARIANTS = (
+    BenchmarkAgent("aitester-budget-linear", "dqn-lstm", "novelty",
+                   "AITester with epsilon falling linearly to its floor at the last episode", exploration="budget-linear"),
+)
+"""AITester with another exploration, flown when named (``--agents``): the candidates of the exploration decided
+on development seeds (docs/results/deep-benchmark/README.md)."""
+BY_NAME = {a.name: a for a in (*AGENTS, *EXPLORATION_VARIANTS)}
 
 
 def deep_faults() -> tuple[str, ...]:
@@ -108,11 +135,8 @@ def fault_table() -> dict[str, tuple[str, ...]]:
 
 def benchmark_config(run_dir: Path, agent: BenchmarkAgent, seed: int, episodes: int) -> RunConfig:
     """The run of ``agent`` on the deep benchmark: all deep faults, the three constraint files, training only."""
-    from aitester.experiment import SHORT_BUDGET_EPSILON_DECAY_SHARE
     model, constraints = system_files(SYSTEM)
-    hyperparameters = {}
-    if agent.agent == "dqn-lstm":  # epsilon decays over the same share of training as in the experiment
-        hyperparameters["epsilon_decay"] = max(1.0, SHORT_BUDGET_EPSILON_DECAY_SHARE * episodes)
+    hyperparameters = exploration_hyperparameters(agent.exploration, episodes) if agent.exploration else {}
     return RunConfig(run_dir=run_dir, phase="train", agent=agent.agent, episodes=episodes, seed=seed, model=model,
                      constraints=(*constraints, DEEP_CONSTRAINTS), faults=deep_faults(),
                      hyperparameters=hyperparameters, reward=agent.reward, resume=(run_dir / EPISODES_CSV).exists(),

@@ -125,6 +125,10 @@ The ranges cover what a small multirotor flies in the units of Contract 1; pass 
 environment for other vehicles."""
 
 
+EPSILON_SCHEDULES = ("exponential", "linear")
+"""How the DQN agent's exploration rate falls over the episodes (:meth:`DQNArgs.epsilon`)."""
+
+
 @dataclass
 class DQNArgs:
     """Hyperparameters of the paper's DQN with an LSTM Q-network. Defaults are Table 3 of the paper unless a
@@ -148,6 +152,13 @@ class DQNArgs:
     """episodes of the exponential decay: eps(ep) = end + (start - end) * exp(-ep / decay). Table 3 gives 100
     without a unit; per episode (not per step) puts eps at 0.38 after 100 of the paper's 1000 episodes and at
     the floor in the last third, which is what its learning curve shows."""
+    epsilon_schedule: str = "exponential"
+    """``exponential`` (Table 3, ``epsilon_decay``) or ``linear``: from ``epsilon_start`` at episode 0 straight
+    down to ``epsilon_end`` at episode ``epsilon_floor_episode`` and there after (CleanRL's linear schedule), so
+    that exploration lasts as long as the test budget when that is the run's last episode."""
+    epsilon_floor_episode: int = 999
+    """the episode at which the ``linear`` schedule reaches ``epsilon_end`` (default: the last of the paper's
+    1000)."""
     hidden_size: int = 10
     """hidden units of each LSTM layer (paper, "Determining LSTM Architecture")."""
     num_layers: int = 3
@@ -163,8 +174,17 @@ class DQNArgs:
     max_grad_value: float = 100.0
     """gradients are clipped to +-this value (PyTorch's DQN tutorial, on which the paper's code is based)."""
 
+    def __post_init__(self) -> None:
+        if self.epsilon_schedule not in EPSILON_SCHEDULES:
+            raise ValueError(f"epsilon_schedule {self.epsilon_schedule!r}: expected one of {EPSILON_SCHEDULES}")
+        if self.epsilon_floor_episode < 1:
+            raise ValueError(f"epsilon_floor_episode {self.epsilon_floor_episode}: expected an episode >= 1")
+
     def epsilon(self, episode: int) -> float:
         """The exploration rate of an episode (0-based)."""
+        if self.epsilon_schedule == "linear":
+            share = min(episode / self.epsilon_floor_episode, 1.0)
+            return self.epsilon_start + (self.epsilon_end - self.epsilon_start) * share
         return self.epsilon_end + (self.epsilon_start - self.epsilon_end) * math.exp(-episode / self.epsilon_decay)
 
     def to_dict(self) -> dict:

@@ -5,7 +5,8 @@
   of the episode (the first observation repeated before the start), and the Q-values come from the last step.
 - Replay memory of 1024 transitions, batches of 128, Adam at 0.001, SmoothL1Loss, gamma 0.999, a hard target
   update every 10 episodes, epsilon from 1 to 0.01 decaying exponentially per episode with constant 100
-  (Table 3; :meth:`aitester.config.DQNArgs.epsilon`).
+  (Table 3; :meth:`aitester.config.DQNArgs.epsilon`), or linearly to the floor at a given episode
+  (``epsilon_schedule="linear"``, ``epsilon_floor_episode``: an exploration as long as the test budget).
 - Only terminations stop the bootstrap (``(1 - terminated)``); a truncated episode bootstraps from its last
   observation, which the environment keeps.
 - The greedy action is the arg-max over *all* actions, correct or not: the agent has to learn the state
@@ -287,7 +288,8 @@ class DQNLSTMAgent(Agent):
             saved = _space_from_json(config["observation_space"])
             if saved != self.observation_space:
                 raise ValueError(f"Observation spaces do not match: {saved} != {self.observation_space}")
-            if config["hyperparameters"] != self.args.to_dict():
+            # A checkpoint saved before a hyperparameter existed trained with that field's default.
+            if DQNArgs.from_dict(config["hyperparameters"]) != self.args:
                 raise ValueError(f"{path} was trained with hyperparameters {config['hyperparameters']}, "
                                  f"this run has {self.args.to_dict()}")
             self.policy.load_state_dict(_torch_load(z, "policy.pth"))
