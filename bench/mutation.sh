@@ -16,6 +16,10 @@
 # its own mutants-<module>/ directory of the worktree's package, which mutmut keeps to re-test only what changed
 # (an edited test file re-tests every function its tests reach; another selection, everything).
 # A mutant in a function no selected test calls counts as "no tests": not killed.
+# MUTATION_SAMPLE=<n>:<seed> runs, per module, a uniform random sample of n of its mutants instead of all (drawn
+# with Python's random.Random(seed) from the sorted mutant names), in batches of SAMPLE_BATCH in the drawn order,
+# and prints killed/run with a 95 % Wilson interval over the longest run prefix of that order (whole batches when
+# stopped: itself a uniform sample); a second run with the same sample continues it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -24,6 +28,8 @@ WORKTREE=${MUTATION_WORKTREE:-$ROOT/../uast-mutation}
 PARTS=("$@")
 [ ${#PARTS[@]} -gt 0 ] || PARTS=(java aitester uav-commands)
 CHILDREN=${MUTATION_CHILDREN:-1}
+SAMPLE=${MUTATION_SAMPLE:-}  # <n>:<seed>: a uniform random sample of each module's mutants instead of all
+SAMPLE_BATCH=25  # one mutmut run per batch: each starts with one clean run of the batch's tests
 REVISION=${MUTATION_REVISION:-HEAD}  # an earlier commit, for the score before a change (its own $MUTATION_WORKTREE)
 # package:module -> "files under src/ | the unit tests that cover them (never the end-to-end tests) [| the
 # functions to mutate, as mutmut's mutant-name globs, where the rest of the file is only tested slowly: the
@@ -48,7 +54,8 @@ declare -A PYTHON_MODULES=(
         tests/test_dqn_steps.py tests/test_dqn_archive.py
         tests/test_checkpoints.py::test_load_checkpoint_restores_every_part_of_the_training_state"
     [uav-commands:observer]="uav_commands/observer.py | tests/test_observer.py"
-    [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py tests/test_command_execute.py | $(printf 'uav_commands.commands.xǁCommandSetǁ%s* ' \
+    [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py tests/test_command_execute.py
+        tests/test_lockstep_grants.py tests/test_streams_as_read.py | $(printf 'uav_commands.commands.xǁCommandSetǁ%s* ' \
         execute wait_for _check delay_sim_time)"
 )
 MODULE_ORDER=(aitester:stats aitester:results aitester:report aitester:env aitester:agents aitester:dqn_lstm
@@ -138,18 +145,55 @@ open(path, "w").write(text)
 EOF
     # bench/pytest_file_order.py: the tests mutmut names for a mutant run in file order (one flight, in order)
     # OMP_NUM_THREADS: torch on one thread, as the CPU time limits of mutmut's runs assume
-    (cd "$dir" && OMP_NUM_THREADS=1 PYTHONPATH=src:$ROOT/bench nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN" "${functions[@]}" >"mutants-$module.log" 2>&1 ||
-        { tail -20 "mutants-$module.log"; exit 1; }
-     "$PY" - "$package" "mutants-$module" <<'EOF'
-import ast, collections, difflib, json, pathlib, sys
+    local mutmut=(env OMP_NUM_THREADS=1 PYTHONPATH=src:$ROOT/bench nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN")
+    if [ -z "$SAMPLE" ]; then
+        (cd "$dir" && "${mutmut[@]}" "${functions[@]}" >"mutants-$module.log" 2>&1) ||
+            { tail -20 "$dir/mutants-$module.log"; exit 1; }
+    else
+        local drawn pending=()
+        # mutmut generates the mutants (as its run does first), then the sample is drawn from their names
+        drawn=$(cd "$dir" && PYTHONPATH=src "$PY" - "$SAMPLE" "mutants-$module" "${functions[@]}" <<'EOF'
+import contextlib, fnmatch, json, os, pathlib, random, sys
+from mutmut.__main__ import (copy_also_copy_files, copy_src_dir, create_mutants, get_mutants_dir,
+                             set_mutant_under_test, setup_source_paths, store_lines_covered_by_tests)
+(size, seed), mutants, functions = map(int, sys.argv[1].split(":")), pathlib.Path(sys.argv[2]), sys.argv[3:]
+set_mutant_under_test("mutant_generation")
+os.makedirs(get_mutants_dir(), exist_ok=True)
+with contextlib.redirect_stdout(sys.stderr):  # what mutmut says while generating; stdout is for the names
+    copy_src_dir(), copy_also_copy_files(), setup_source_paths(), store_lines_covered_by_tests(), create_mutants(1)
+results = {name: code for meta in mutants.rglob("*.py.meta")
+           for name, code in json.load(open(meta))["exit_code_by_key"].items()
+           if not functions or any(fnmatch.fnmatch(name, f) for f in functions)}
+sample = random.Random(seed).sample(sorted(results), min(size, len(results)))
+(mutants / "sample.txt").write_text(f"{len(results)} mutants, sample {size}:{seed}\n" + "".join(f"{n}\n" for n in sample))
+print(" ".join(name for name in sample if results[name] is None))  # those not run yet, in the drawn order
+EOF
+) || { echo "drawing the sample of $1 failed" >&2; exit 1; }
+        read -ra pending <<<"$drawn"
+        : >"$dir/mutants-$module.log"
+        for ((i = 0; i < ${#pending[@]}; i += SAMPLE_BATCH)); do
+            (cd "$dir" && "${mutmut[@]}" "${pending[@]:i:SAMPLE_BATCH}" >>"mutants-$module.log" 2>&1) ||
+                { tail -20 "$dir/mutants-$module.log"; exit 1; }
+        done
+    fi
+    (cd "$dir" && "$PY" - "$package" "mutants-$module" "$SAMPLE" <<'EOF'
+import ast, collections, difflib, json, math, pathlib, sys
 from mutmut.stats import status_by_exit_code
-package, mutants = sys.argv[1], pathlib.Path(sys.argv[2])
+package, mutants, sampled = sys.argv[1], pathlib.Path(sys.argv[2]), bool(sys.argv[3])
+if sampled:  # the longest prefix of the drawn order that has run: a uniform sample of its own
+    header, *sample = (mutants / "sample.txt").read_text().splitlines()
+    results = {name: code for meta in mutants.rglob("*.py.meta")
+               for name, code in json.load(open(meta))["exit_code_by_key"].items()}
+    run = next((i for i, name in enumerate(sample) if results[name] is None), len(sample))
+    chosen = set(sample[:run])
 survivors = []
 for meta in sorted(mutants.rglob("*.py.meta")):
-    counts = collections.Counter(status_by_exit_code[code]
-                                 for code in json.load(open(meta))["exit_code_by_key"].values())
+    codes = json.load(open(meta))["exit_code_by_key"]
+    if sampled:
+        codes = {name: code for name, code in codes.items() if name in chosen}
+    counts = collections.Counter(status_by_exit_code[code] for code in codes.values())
     unchecked = counts.pop("not checked", 0)  # outside the functions measured (PYTHON_MODULES)
-    for name, code in json.load(open(meta))["exit_code_by_key"].items():
+    for name, code in codes.items():
         if status_by_exit_code[code] not in ("killed", "timeout", "not checked"):
             survivors.append((status_by_exit_code[code].replace(" ", "_"), name, meta.with_suffix("")))
     killed, total = counts["killed"] + counts["timeout"], sum(counts.values())
@@ -157,6 +201,11 @@ for meta in sorted(mutants.rglob("*.py.meta")):
     print(f"{package:13} {file:30} {killed:4d}/{total:<4d} killed  {100 * killed / max(total, 1):5.1f} %  "
           f"(survived {counts['survived']}, no tests {counts['no tests']}, timeout {counts['timeout']}"
           + (f"; {unchecked} mutants of other functions not run" if unchecked else "") + ")")
+    if sampled and total:
+        z, p = 1.96, killed / total  # Wilson's score interval
+        centre, half = p + z * z / (2 * total), z * math.sqrt(p * (1 - p) / total + z * z / (4 * total * total))
+        print(f"{'':13} sampled: {header}; the first {run} of the {len(sample)} drawn have run; 95 % Wilson interval "
+              f"{100 * (centre - half) / (1 + z * z / total):.1f}-{100 * (centre + half) / (1 + z * z / total):.1f} %")
 (mutants / "survivors.txt").write_text("".join(f"{status} {name}\n" for status, name, _ in survivors))
 # each surviving mutant with the lines it changes, for docs/MUTATION.md's reasons: mutmut writes every mutant of
 # a function f into the mutated file as a function f__mutmut_<n> beside the original, f__mutmut_orig (which

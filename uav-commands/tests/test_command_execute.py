@@ -120,6 +120,17 @@ def test_a_refusal_the_vehicle_explains_names_the_result_and_every_reason(flight
     assert str(refused.value) == "Probe(fence=1) refused with UNSUPPORTED"
 
 
+def test_the_result_names_its_event_and_the_vehicle_s_armed_and_failsafe_state_at_the_window_s_end(flight):
+    armed = flight.execute("Arm", window=0.5)
+    assert (armed.event, armed.outcome, armed.armed, armed.failsafe) == ("Arm", Outcome.DONE, True, False)
+    # less charge left than BATT_LOW_MAH: the battery failsafe, which the vehicle reports as system status CRITICAL
+    flight.vehicle.parameters["BATT_LOW_MAH"] = flight.vehicle.parameters["BATT_CAPACITY"] + 1
+    flight.commands.completion = Completion("at once", lambda: True, 1.0)
+    result = flight.execute("Await", window=0.5)
+    assert (result.event, result.outcome, result.armed, result.failsafe) == ("Await", Outcome.DONE, True, True)
+    assert flight.observer.reason == "HEARTBEAT.system_status MAV_STATE_CRITICAL"
+
+
 def test_speed_events_step_from_the_last_accepted_target(flight):
     messages = [flight.execute(event, window=0.5).message
                 for event in ("IncreaseGroundspeed", "IncreaseGroundspeed", "DecreaseAirspeed")]
