@@ -86,6 +86,21 @@ def test_GrantsSentTogetherRunBackToBackTakingWhatCameBetweenAtEachGrantsEnd(gcs
     assert ends[0] < mode_ack < ends[1], "the mode change was not taken at the first grant's end"
 
 
+def test_GrantAskingForRefusalAcksOnlyIsClosedBySystemTimeAloneAndARefusalIsStillAcked(gcs):
+    """param2 = GRANT_ACKS_REFUSALS_ONLY: an accepted grant sends no COMMAND_ACK (its SYSTEM_TIME says it ran), a
+    refused one its ACK as before."""
+    from uav_sim.server import GRANT_ACKS_REFUSALS_ONLY, MAV_CMD_USER_1
+    g = gcs()
+    assert g.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, -1) == 0
+    g.advance(1.0)
+    t0 = g.boot_ms()
+    start = len(g.log)
+    g.m.mav.command_long_send(1, 1, MAV_CMD_USER_1, 0, 0.2, GRANT_ACKS_REFUSALS_ONLY, 0, 0, 0, 0, 0)
+    g.wait(lambda m: m.get_type() == "SYSTEM_TIME" and m.time_boot_ms == t0 + 200, "the grant's end")
+    assert not [m for m in g.log[start:] if m.get_type() == "COMMAND_ACK"]
+    assert g.command(MAV_CMD_USER_1, 0.0, GRANT_ACKS_REFUSALS_ONLY) == mavlink.MAV_RESULT_DENIED
+
+
 def test_RebootReturnsHomeDisarmedAtTimeZero(gcs):
     g = gcs()
     g.takeoff(10.0, settle=5.0)

@@ -35,8 +35,8 @@ LINK_TIMEOUT = 3.0
 ACK_TIMEOUT = 5.0
 """Wall seconds to wait for the COMMAND_ACK of one command before reporting ``NO_ACK``."""
 ACKS_KEPT = 256
-"""COMMAND_ACKs remembered for the commands in flight; every lockstep grant is acknowledged too (hundreds an
-episode), and only those that came after a command was sent are ever read."""
+"""COMMAND_ACKs remembered for the commands in flight; with ``UastVehicle.ack_every_grant`` every lockstep grant is
+acknowledged too (hundreds an episode), and only those that came after a command was sent are ever read."""
 TIME_STALL_TIMEOUT = 15.0
 """Wall seconds vehicle time may stand still, while we wait on it, before the vehicle counts as lost."""
 REBOOT_TIME_DROP = 1.0
@@ -73,6 +73,9 @@ the waits poll every 0.1 wall s as well, for whatever else they read."""
 TCP_RECV_CHUNK = 65536
 """Bytes read from a TCP link at once (see :func:`_read_tcp_in_chunks`)."""
 LOCKSTEP_GRANT_COMMAND = 31010  # MAV_CMD_USER_1, docs/INTERFACES.md "Lockstep"
+GRANT_ACKS_REFUSALS_ONLY = 1
+"""``param2`` of a lockstep grant: the simulator acknowledges it only if it refuses it (the grant's closing
+SYSTEM_TIME says it ran)."""
 LOCKSTEP_UNSTREAMED = ("SYSTEM_TIME",)
 """Not streamed in lockstep: the simulator's own SYSTEM_TIME then marks the end of a grant, after everything
 the grant sent (a streamed one stamped with the same time could come before the other messages of that step)."""
@@ -182,6 +185,10 @@ class UastVehicle(dronekit.Vehicle):
         wake a waiter do not wake it (five grants send five ACKs, five SYSTEM_TIMEs and five HEARTBEATs)."""
         self._refused_grants: list[int] = []
         """MAV_RESULT of every lockstep grant the vehicle refused."""
+        self.ack_every_grant = False
+        """In lockstep, every grant is acknowledged by the simulator, as before :data:`GRANT_ACKS_REFUSALS_ONLY`;
+        False asks for an ACK only of a refused grant. Nothing reads an accepted grant's ACK, so both fly the
+        same; kept to measure the difference (bench/episodes.py --compare-acks) and to test that."""
         self.streams_as_read = True
         """In lockstep, a message is streamed only when it is read: :data:`SAMPLE_ONLY_MESSAGES` at the sample
         instants (:meth:`stream_for_samples`), :data:`ARMABLE_MESSAGES` while waiting until armable
@@ -357,13 +364,14 @@ class UastVehicle(dronekit.Vehicle):
             self._wait_vehicle(lambda: self._time_ms is not None and self._time_ms >= round(target * 1000), target)
             return
         with self._cond:
-            ended = self._system_times
+            ended, refused = self._system_times, len(self._refused_grants)
         self.grants += 1
         self.round_trips += 1
-        result = self.command_long(LOCKSTEP_GRANT_COMMAND, target - now)
-        if result != mavlink.MAV_RESULT_ACCEPTED:
-            raise VehicleLost(f"lockstep grant of {target - now:.3f} s refused with {result_name(result)}")
-        self._wait_vehicle(lambda: self._system_times > ended, target)
+        self._send_grant(target - now)
+        self._wait_vehicle(lambda: self._system_times > ended or len(self._refused_grants) > refused, target)
+        if len(self._refused_grants) > refused:
+            raise VehicleLost(f"lockstep grant of {target - now:.3f} s refused with "
+                              f"{result_name(self._refused_grants[refused])}")
 
     def advance_through(self, targets: Sequence[float], before_each: Callable[[], None] | None = None,
                         after_each: Callable[[], None] | None = None) -> None:
@@ -404,8 +412,7 @@ class UastVehicle(dronekit.Vehicle):
                     raise ValueError(f"lockstep targets must increase from {now:.3f} s, got {list(targets)}")
                 if before_each is not None:
                     before_each()
-                self.send_mavlink(self.message_factory.command_long_encode(
-                    0, 0, LOCKSTEP_GRANT_COMMAND, 0, target - now, 0, 0, 0, 0, 0, 0))
+                self._send_grant(target - now)
                 now = target
             self.grants += len(targets)
             self.round_trips += 1
@@ -418,6 +425,13 @@ class UastVehicle(dronekit.Vehicle):
             raise VehicleLost(f"lockstep grant refused with {result_name(self._refused_grants[refused])}")
         if self._at_grant_end_error is not None:
             raise self._at_grant_end_error
+
+    def _send_grant(self, seconds: float) -> None:
+        """The lockstep grant of ``seconds`` of vehicle time; its ACK is not waited for: a refusal is counted as
+        it arrives, the grant's end is its closing SYSTEM_TIME."""
+        self.send_mavlink(self.message_factory.command_long_encode(
+            0, 0, LOCKSTEP_GRANT_COMMAND, 0, seconds, 0 if self.ack_every_grant else GRANT_ACKS_REFUSALS_ONLY,
+            0, 0, 0, 0, 0))
 
     def _wait_vehicle(self, predicate: Callable[[], bool], target: float) -> None:
         """Wait for ``predicate`` while vehicle time moves; :class:`VehicleLost` if it stands still."""

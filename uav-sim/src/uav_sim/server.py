@@ -33,6 +33,9 @@ GRANT_CHUNK = 200
 MAX_BACKLOG = 4 * 1024 * 1024  # bytes queued for a client that does not read, before it is dropped
 RTF_LOG_PERIOD = 10.0  # wall seconds between real-time-factor log lines
 MAV_CMD_USER_1 = 31010
+GRANT_ACKS_REFUSALS_ONLY = 1
+"""``param2`` of a lockstep grant asking for a COMMAND_ACK only if the grant is refused: its closing SYSTEM_TIME
+says it ran, and an ACK per grant would be a quarter of the messages of a lockstep episode."""
 GCS_SYSID = 255  # ArduPilot's SYSID_MYGCS: the ground station whose HEARTBEATs the GCS failsafe watches
 
 S = mavlink
@@ -673,7 +676,8 @@ class Simulator:
             self._ack(link, msg, msg.command, result)
 
     def command(self, link: Link, cmd: int, p: tuple, frame: int | None) -> int | None:
-        """Execute a COMMAND_LONG/COMMAND_INT; the MAV_RESULT to ACK, or None when already acknowledged."""
+        """Execute a COMMAND_LONG/COMMAND_INT; the MAV_RESULT to ACK, or None when already acknowledged (or, for
+        an accepted lockstep grant that asked for :data:`GRANT_ACKS_REFUSALS_ONLY`, not to be)."""
         c = self.vehicle
         if cmd == S.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] == 1:
@@ -735,7 +739,7 @@ class Simulator:
                 return DENIED
             self.grant_until = c.t + round(p[0] / DT) * DT
             self.anchor_wall, self.anchor_t = time.monotonic(), c.t
-            return ACCEPTED
+            return None if p[1] == GRANT_ACKS_REFUSALS_ONLY else ACCEPTED
         result = c.command(cmd, p, frame)
         return UNSUPPORTED if result is None else result
 
