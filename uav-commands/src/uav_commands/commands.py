@@ -15,7 +15,7 @@ from pymavlink.quaternion import QuaternionBase
 from uav_commands.errors import (ActionError, WaitAltitudeTimeout, WaitArmableTimeout, WaitArmedTimeout,
                                  WaitClimbRateTimeout, WaitDisarmedTimeout, WaitGroundspeedTimeout,
                                  WaitHeadingTimeout, WaitModeTimeout, WaitTimeout)
-from uav_commands.link import UastVehicle, result_name
+from uav_commands.link import CHECK_MESSAGES, UastVehicle, result_name
 from uav_commands.observer import StateObserver, wrap_180
 
 log = logging.getLogger(__name__)
@@ -66,12 +66,15 @@ class ActionResult:
 class Completion:
     """How a verb that was accepted finishes: ``done()`` becomes true within ``timeout`` vehicle seconds.
     ``refresh`` re-sends a setpoint the vehicle would otherwise drop (GUIDED targets and RC overrides expire
-    after 3 s)."""
+    after 3 s). ``reads``: the telemetry messages of :data:`uav_commands.link.CHECK_MESSAGES` that ``done`` reads
+    (``armed`` and the mode are HEARTBEAT's); in lockstep the others are streamed at the sample instants only
+    while it is checked, so it must name every one it reads, or it checks stale values."""
     description: str
     done: Callable[[], bool]
     timeout: float
     refresh: Callable[[], None] | None = None
     sent: list[str] = field(default_factory=list)
+    reads: tuple[str, ...] = CHECK_MESSAGES
 
 
 def flight_event(name: str) -> Callable[[T], T]:
@@ -117,7 +120,7 @@ class CommandSet:
     def disarm(self) -> Completion:
         """Disarm in the current mode. Precondition: on the ground (ArduPilot refuses while flying)."""
         self.arm_motors("Disarm", False)
-        return Completion("disarmed", lambda: not self.vehicle.armed, 5.0)
+        return Completion("disarmed", lambda: not self.vehicle.armed, 5.0, reads=("HEARTBEAT",))
 
     @flight_event("IncreaseAirspeed")
     def increase_airspeed(self) -> Completion:
@@ -144,7 +147,7 @@ class CommandSet:
         self.command(verb, {"speed_type": speed_type, "speed": speed}, mavlink.MAV_CMD_DO_CHANGE_SPEED,
                      speed_type, speed, -1)
         self._speed_target = speed
-        return Completion(f"speed target {speed:.1f} m/s accepted", lambda: True, 1.0)
+        return Completion(f"speed target {speed:.1f} m/s accepted", lambda: True, 1.0, reads=())
 
     def _next_speed(self, verb: str, step: float) -> float:
         """The speed target ``step`` m/s from the current one, within the vehicle's limits; may first put the
@@ -213,9 +216,9 @@ class CommandSet:
                     checks.append(min(checks[-1] + WAIT_STEP, next_sample))
                 refresh = completion.refresh if completion is not None else None
                 checked = completion is not None and not done
-                if not checked:  # only the samples read the telemetry up to the window's last sample
-                    last = max(taken + 1, math.ceil((window - 1e-6) / observer.period))
-                    v.stream_checks(until=t_accepted + last * observer.period)
+                # up to the window's last sample only the samples read what the check does not (if anything)
+                last = max(taken + 1, math.ceil((window - 1e-6) / observer.period))
+                v.stream_checks(until=t_accepted + last * observer.period, read=completion.reads if checked else ())
                 idle = refresh is None and not checked
                 v.advance_through(checks, before_each=refresh, after_each=None if idle else check)
         finally:

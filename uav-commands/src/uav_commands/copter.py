@@ -62,7 +62,7 @@ class CopterCommands(CommandSet):
         self.wait_armable(timeout)
         self.set_mode("Arm", "GUIDED")
         self.arm_motors("Arm", True)
-        return Completion("armed", lambda: bool(self.vehicle.armed), 5.0)
+        return Completion("armed", lambda: bool(self.vehicle.armed), 5.0, reads=("HEARTBEAT",))
 
     @flight_event("Takeoff")
     def takeoff(self, altitude: float | None = None) -> Completion:
@@ -75,14 +75,14 @@ class CopterCommands(CommandSet):
         self.command("Takeoff", {"altitude": altitude}, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, altitude)
         return Completion(f"altitude {altitude:.1f}±{TAKEOFF_TOLERANCE} m above home",
                           lambda: abs((self.altitude() or 0.0) - altitude) <= TAKEOFF_TOLERANCE,
-                          timeout=20.0 + altitude / CLIMB_RATE)
+                          timeout=20.0 + altitude / CLIMB_RATE, reads=("GLOBAL_POSITION_INT",))
 
     @flight_event("Land")
     def land(self) -> Completion:
         """LAND: descend where it is, touch down, and disarm. Precondition: armed."""
         self.set_mode("Land", "LAND")
         return Completion("landed and disarmed", lambda: not self.vehicle.armed,
-                          timeout=30.0 + (self.altitude() or 0.0) / LAND_SPEED)
+                          timeout=30.0 + (self.altitude() or 0.0) / LAND_SPEED, reads=("HEARTBEAT",))
 
     @flight_event("ReturnToLaunch")
     def return_to_launch(self) -> Completion:
@@ -93,7 +93,7 @@ class CopterCommands(CommandSet):
         speed = self.parameter("RTL_SPEED", 0.0) / 100.0 or self.parameter("WPNAV_SPEED", 1000.0) / 100.0
         rtl_alt = self.parameter("RTL_ALT", 1500.0) / 100.0
         timeout = 60.0 + (distance or 100.0) / speed + max(rtl_alt, self.altitude() or 0.0) / LAND_SPEED
-        return Completion("home, landed and disarmed", lambda: not self.vehicle.armed, timeout)
+        return Completion("home, landed and disarmed", lambda: not self.vehicle.armed, timeout, reads=("HEARTBEAT",))
 
     # --- vertical --------------------------------------------------------------------------------------
 
@@ -114,7 +114,8 @@ class CopterCommands(CommandSet):
         refresh = lambda: self.send_velocity(0.0, 0.0, -climb)  # noqa: E731 - GUIDED drops it after 3 s
         refresh()
         return Completion(f"climb rate {climb:+.1f}±{0.2 * abs(climb):.1f} m/s",
-                          lambda: abs((self.climb_rate() or 0.0) - climb) <= 0.2 * abs(climb), 10.0, refresh)
+                          lambda: abs((self.climb_rate() or 0.0) - climb) <= 0.2 * abs(climb), 10.0, refresh,
+                          reads=("VFR_HUD",))
 
     @flight_event("HoldAltitude")
     def hold_altitude(self) -> Completion:
@@ -124,7 +125,7 @@ class CopterCommands(CommandSet):
         self.set_mode("HoldAltitude", "ALT_HOLD")
         return Completion("climb rate 0±0.3 m/s in ALT_HOLD",
                           lambda: self.mode_name() == "ALT_HOLD" and abs(self.climb_rate() or 0.0) <= 0.3,
-                          10.0, self.send_sticks)
+                          10.0, self.send_sticks, reads=("HEARTBEAT", "VFR_HUD"))
 
     @flight_event("IncreaseThrust")
     def increase_thrust(self) -> Completion:
@@ -145,7 +146,7 @@ class CopterCommands(CommandSet):
         self.set_mode(verb, "STABILIZE")
         want = start + sign * THRUST_CHANGE
         return Completion(f"thrust {'above' if sign > 0 else 'below'} {want:.2f}",
-                          lambda: sign * ((self.thrust() or 0.0) - want) >= 0, 5.0, sticks)
+                          lambda: sign * ((self.thrust() or 0.0) - want) >= 0, 5.0, sticks, reads=("VFR_HUD",))
 
     # --- holding -----------------------------------------------------------------------------------------
 
@@ -164,7 +165,7 @@ class CopterCommands(CommandSet):
         self.set_mode(verb, mode)
         return Completion(f"groundspeed below {STILL_SPEED} m/s in {mode}",
                           lambda: self.mode_name() == mode and (self.groundspeed() or 0.0) < STILL_SPEED,
-                          15.0, self.send_sticks)
+                          15.0, self.send_sticks, reads=("HEARTBEAT", "VFR_HUD"))
 
     @flight_event("FlyCircle")
     def fly_circle(self) -> Completion:
@@ -177,7 +178,7 @@ class CopterCommands(CommandSet):
         self.set_mode("FlyCircle", "CIRCLE")
         return Completion(f"circling at {0.8 * speed:.1f} m/s or more (radius {radius:.0f} m, {rate:.0f} deg/s)",
                           lambda: self.mode_name() == "CIRCLE" and (self.groundspeed() or 0.0) >= 0.8 * speed,
-                          20.0 + 2 * radius, self.send_sticks)
+                          20.0 + 2 * radius, self.send_sticks, reads=("HEARTBEAT", "VFR_HUD"))
 
     # --- horizontal ----------------------------------------------------------------------------------------
 
@@ -197,7 +198,7 @@ class CopterCommands(CommandSet):
         refresh()
         return Completion(f"speed along the nose {forward:+.1f}±{0.2 * abs(forward):.1f} m/s",
                           lambda: abs((self.forward_speed() or 0.0) - forward) <= 0.2 * abs(forward),
-                          15.0, refresh)
+                          15.0, refresh, reads=("GLOBAL_POSITION_INT", "ATTITUDE"))
 
     @flight_event("TurnLeft")
     def turn_left(self, rate: float = TURN_RATE) -> Completion:
@@ -214,7 +215,8 @@ class CopterCommands(CommandSet):
         refresh = lambda: self.send_velocity(MOVE_SPEED, 0.0, 0.0, yaw_rate, body_frame=True)  # noqa: E731
         refresh()
         return Completion(f"yaw rate {yaw_rate:+.0f}±{0.3 * abs(yaw_rate):.0f} deg/s",
-                          lambda: abs((self.yaw_rate() or 0.0) - yaw_rate) <= 0.3 * abs(yaw_rate), 10.0, refresh)
+                          lambda: abs((self.yaw_rate() or 0.0) - yaw_rate) <= 0.3 * abs(yaw_rate), 10.0, refresh,
+                          reads=("ATTITUDE",))
 
     @flight_event("GotoLocation")
     def goto_location(self, distance: float = GOTO_DISTANCE) -> Completion:
@@ -227,7 +229,7 @@ class CopterCommands(CommandSet):
         speed = self._speed_target or self.parameter("WPNAV_SPEED", 1000.0) / 100.0
         return Completion(f"within {GOTO_ACCURACY} m of {lat:.7f}, {lon:.7f}",
                           lambda: (self.distance_to(lat, lon) or math.inf) <= GOTO_ACCURACY,
-                          20.0 + distance / speed)
+                          20.0 + distance / speed, reads=("GLOBAL_POSITION_INT",))
 
     # --- speed and attitude --------------------------------------------------------------------------------
 
@@ -266,7 +268,7 @@ class CopterCommands(CommandSet):
             return att is not None and all(abs(wrap_180(a - b)) <= ATTITUDE_TOLERANCE
                                            for a, b in zip(att, (roll, pitch, yaw)))
         return Completion(f"attitude roll {roll:.0f} pitch {pitch:.0f} yaw {yaw:.0f} ±{ATTITUDE_TOLERANCE:.0f} deg",
-                          reached, 10.0, refresh)
+                          reached, 10.0, refresh, reads=("ATTITUDE",))
 
     @flight_event("ChangeVelocity")
     def change_velocity(self, change: float = VELOCITY_STEP) -> Completion:
@@ -282,7 +284,8 @@ class CopterCommands(CommandSet):
         def reached() -> bool:
             v = self.velocity_ned()
             return v is not None and math.hypot(v[0] - target[0], v[1] - target[1]) <= 0.5
-        return Completion(f"velocity north {target[0]:.1f} east {target[1]:.1f} ±0.5 m/s", reached, 15.0, refresh)
+        return Completion(f"velocity north {target[0]:.1f} east {target[1]:.1f} ±0.5 m/s", reached, 15.0, refresh,
+                          reads=("GLOBAL_POSITION_INT",))
 
     @flight_event("Flip")
     def flip(self) -> Completion:
@@ -294,4 +297,4 @@ class CopterCommands(CommandSet):
         self.set_mode("Flip", "FLIP")
         return Completion(f"rolled past {FLIP_ROLL:.0f} deg and back in ALT_HOLD",
                           lambda: self.vehicle.max_abs_roll >= FLIP_ROLL and self.mode_name() == "ALT_HOLD",
-                          10.0, self.send_sticks)
+                          10.0, self.send_sticks, reads=("ATTITUDE", "HEARTBEAT"))

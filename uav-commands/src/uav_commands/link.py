@@ -61,11 +61,12 @@ ARMABLE_MESSAGES = ("GPS_RAW_INT", "EKF_STATUS_REPORT")
 the EKF's position estimate): in lockstep streamed only inside :meth:`UastVehicle.armable_telemetry`."""
 CHECK_MESSAGES = ("HEARTBEAT", "GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD")
 """The rest of :data:`TELEMETRY_MESSAGES` (but SYSTEM_TIME): read by the verbs, their waits and completion checks
-every 0.1 s, and by the samples. In lockstep streamed at the sample instants only while a window has nothing left
-to check (:meth:`UastVehicle.stream_checks`)."""
-SWITCH_MESSAGES = 4 * len(CHECK_MESSAGES)
-"""Messages that streaming :data:`CHECK_MESSAGES` at the sample instants and back costs: a SET_MESSAGE_INTERVAL
-each way per message, and its ACK."""
+every 0.1 s, and by the samples. In lockstep, during a window, those its pending completion check does not read
+(``Completion.reads``), and all of them once it has nothing left to check, are streamed at the sample instants
+only (:meth:`UastVehicle.stream_checks`)."""
+SWITCH_MESSAGES = 4
+"""Messages that streaming one of :data:`CHECK_MESSAGES` at the sample instants and back costs: a
+SET_MESSAGE_INTERVAL each way, and its ACK."""
 WAKING_MESSAGES = frozenset({"SYSTEM_TIME", "COMMAND_ACK", "HEARTBEAT", "PARAM_VALUE", "STATUSTEXT"})
 """Messages that wake a caller waiting on the link, besides any that moves vehicle time on: what the waits'
 predicates read. Waking it on every message would hand the GIL back and forth ~15 times per lockstep grant;
@@ -204,8 +205,8 @@ class UastVehicle(dronekit.Vehicle):
         while a window has nothing left to check (:meth:`stream_checks`). False keeps them every 0.1 s, as
         before: the same flights and samples, kept to measure the difference (bench/episodes.py
         --compare-checks)."""
-        self._checks_at_samples = False
-        """Whether :data:`CHECK_MESSAGES` are streamed at the sample-only streams' instants now (else every 0.1 s)."""
+        self._checks_at_samples: tuple[str, ...] = ()
+        """The :data:`CHECK_MESSAGES` streamed at the sample-only streams' instants now (the others every 0.1 s)."""
         self.add_message_listener("*", self._on_message)
 
     # --- message bookkeeping -------------------------------------------------------------------------------
@@ -509,7 +510,7 @@ class UastVehicle(dronekit.Vehicle):
         (interval -1), also in DroneKit's REQUEST_DATA_STREAM."""
         unstreamed = LOCKSTEP_UNSTREAMED + UNREAD_STREAMED + ARMABLE_MESSAGES if self.lockstep else ()
         self._sample_phase = None
-        self._checks_at_samples = False
+        self._checks_at_samples = ()
         self._armable_streamed = not self.lockstep
         for name in TELEMETRY_MESSAGES + (UNREAD_STREAMED if self.lockstep else ()):
             msg_id = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
@@ -541,28 +542,31 @@ class UastVehicle(dronekit.Vehicle):
         self._send_intervals(SAMPLE_ONLY_MESSAGES, interval_ms * 1000)
         self._sample_phase = None if interval_ms == every_ms else (interval_ms, start_ms)
 
-    def stream_checks(self, until: float | None = None) -> None:
+    def stream_checks(self, until: float | None = None, read: Sequence[str] = ()) -> None:
         """:data:`CHECK_MESSAGES` every 0.1 s (``until`` None), as the verbs and completion checks read them; or,
-        in lockstep with :attr:`streams_as_read`, at the instants the sample-only streams fall due at, when a
-        window has nothing left to check up to its end at vehicle time ``until``: only if now is such an instant
-        (paused there, so the ACKs are not waited for: the simulator takes the messages before the next grant)
-        and if that streams fewer messages up to ``until``, the switch back included (:data:`SWITCH_MESSAGES`).
-        A stream that runs falls due one interval after it was set, so the samples see the messages of their
-        instant and nothing reads one in between (docs/INTERFACES.md "Lockstep")."""
+        in lockstep with :attr:`streams_as_read`, those of them the window's pending completion check does not
+        ``read`` (all, when it has nothing left to check) at the instants the sample-only streams fall due at,
+        up to the window's end at vehicle time ``until``: only if now is such an instant (paused there, so the
+        ACKs are not waited for: the simulator takes the messages before the next grant) and, per message, if
+        that streams fewer messages up to ``until``, the switch back included (:data:`SWITCH_MESSAGES`). A stream
+        that runs falls due one interval after it was set, so the samples see the messages of their instant and
+        nothing else reads one in between (docs/INTERFACES.md "Lockstep")."""
         if until is None:
             if self._checks_at_samples:
-                self._send_intervals(CHECK_MESSAGES, STREAM_INTERVAL_US)
-                self._checks_at_samples = False
+                self._send_intervals(self._checks_at_samples, STREAM_INTERVAL_US)
+                self._checks_at_samples = ()
             return
-        if not self.checks_at_samples or self._checks_at_samples or self._sample_phase is None:
+        if not self.checks_at_samples or self._sample_phase is None:
             return  # _sample_phase is set in lockstep with streams_as_read only
+        switched = [name for name in CHECK_MESSAGES if name not in read and name not in self._checks_at_samples]
         interval_ms, phase_ms = self._sample_phase
         now_ms, until_ms = round(self.time_or_zero() * 1000), round(until * 1000)
         every_ms = STREAM_INTERVAL_US // 1000
-        saved = len(CHECK_MESSAGES) * ((until_ms - now_ms) // every_ms - (until_ms - now_ms) // interval_ms)
-        if (now_ms - phase_ms) % interval_ms == 0 and saved > SWITCH_MESSAGES:
-            self._send_intervals(CHECK_MESSAGES, interval_ms * 1000)
-            self._checks_at_samples = True
+        saved = (until_ms - now_ms) // every_ms - (until_ms - now_ms) // interval_ms
+        if switched and (now_ms - phase_ms) % interval_ms == 0 and saved > SWITCH_MESSAGES:
+            self._send_intervals(switched, interval_ms * 1000)
+            self._checks_at_samples = tuple(name for name in CHECK_MESSAGES
+                                            if name in switched or name in self._checks_at_samples)
 
     @contextlib.contextmanager
     def armable_telemetry(self) -> Iterator[None]:
