@@ -20,7 +20,8 @@ and run directory; it prints both ways' figures, whether they flew the same epis
 two DQN+LSTM agents share torch's random state), and the ratios new/old side by side. ``--compare-streams`` does
 the same with all the telemetry streamed every 0.1 s, as before (``UastVehicle.streams_as_read`` off), against
 streamed only when read (the sample-only messages at the sample instants, the armable ones while waiting until
-armable, the completion checks' ones at the sample instants once a window has nothing left to check);
+armable, the completion checks' ones at the sample instants where the pending check does not read them, all of
+them once a window has nothing left to check);
 ``--compare-checks`` streamed when read but the completion checks' messages every 0.1 s throughout
 (``UastVehicle.checks_at_samples`` off), against all of it; ``--compare-acks`` every lockstep grant acknowledged
 (``UastVehicle.ack_every_grant`` on, as before), against only a refused one.
@@ -29,7 +30,10 @@ armable, the completion checks' ones at the sample instants once a window has no
 process per environment with its own simulator and its own gateway, once per count given, and prints each
 count's episodes per hour and its ratio to the first count's, measured in the same run. The clock starts after
 the environments started and reset (the JVMs' and simulators' starts left out) and episodes are counted as they
-end, the first episode of each environment (the OCL evaluator's warm-up) included; no results are written.
+end, the first episode of each environment (the OCL evaluator's warm-up) included; no results are written. Beside
+it, the CPU seconds of all processes over the same episodes and ``cpu_bound_episodes_per_hour``: the episodes per
+hour that CPU allows on min(N, this process's CPUs) idle CPUs (one environment's processes take turns), which the
+load does not move; wake-up latencies leave the wall figure on idle CPUs below it.
 
 ``--profile DIR`` also runs this process's main thread, DroneKit's reader thread and the simulator under cProfile
 (DIR/driver.prof, DIR/reader.prof, DIR/uav-sim.prof; read them with ``python -m pstats``) and prints each one's top
@@ -165,8 +169,22 @@ def free_instances(count: int) -> list[int]:
     raise RuntimeError(f"fewer than {count} free simulator ports")
 
 
+def all_cpu_seconds(processes: list[psutil.Process]) -> float:
+    """CPU seconds of ``processes`` (those that ended meanwhile count as none)."""
+    total = 0.0
+    for process in processes:
+        try:
+            total += cpu_seconds(process)
+        except psutil.NoSuchProcess:
+            pass
+    return total
+
+
 def vector_episodes_per_hour(num_envs: int, episodes: int, seed: int, steps: int, faults: tuple[str, ...]) -> float:
-    """Masked-random episodes per hour of ``num_envs`` environments stepped together, until ``episodes`` ended."""
+    """Masked-random episodes per hour of ``num_envs`` environments stepped together, until ``episodes`` ended;
+    also prints the CPU seconds per episode of every process (this one, the environments' workers, their
+    simulators and JVMs) and the episodes per hour they bound on this process's CPUs, which the load does not
+    move."""
     model, constraints = system_files("ArduCopter")
     instances = free_instances(num_envs)
 
@@ -179,16 +197,22 @@ def vector_episodes_per_hour(num_envs: int, episodes: int, seed: int, steps: int
                                      autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     try:
         _, infos = envs.reset(seed=seed)
-        t0 = time.monotonic()
+        this = psutil.Process()
+        processes = [this, *this.children(recursive=True)]
+        t0, cpu0 = time.monotonic(), all_cpu_seconds(processes)
         ended = 0
         while ended < episodes:
             actions = np.array([masked_choice(rng, mask) for rng, mask in zip(rngs, infos["action_mask"])])
             _, _, terminated, truncated, infos = envs.step(actions)
             ended += int(np.sum(terminated | truncated))
-        wall = time.monotonic() - t0
+        wall, cpu = time.monotonic() - t0, all_cpu_seconds(processes) - cpu0
     finally:
         envs.close()
-    print(f"num_envs={num_envs}: {ended} episodes in {wall:.2f} s", flush=True)
+    # one environment's processes take turns (lockstep): they run on one CPU at a time
+    cpus = min(len(os.sched_getaffinity(0)), num_envs)
+    print(f"num_envs={num_envs}: {ended} episodes in {wall:.2f} s, {cpu:.2f} CPU s of all processes "
+          f"({cpu / ended:.3f} per episode): cpu_bound_episodes_per_hour={ended * 3600 / (cpu / cpus):.0f} "
+          f"on {cpus} CPUs, {load_average()}", flush=True)
     return ended / wall * 3600
 
 
