@@ -1,17 +1,19 @@
-"""AITester's exploration schedules: Table 3's exponential decay and the linear one that lasts a whole test budget
-(``epsilon_schedule``, ``epsilon_floor_episode``), the benchmark's two explorations, and a resumed run keeping
-its schedule."""
+"""AITester's exploration: Table 3's exponential decay and the linear one that lasts a whole test budget
+(``epsilon_schedule``, ``epsilon_floor_episode``), random actions among the correct events only
+(``explore_correct_events``), the benchmark's explorations, and a resumed run keeping its schedule."""
 
 from __future__ import annotations
 
 import json
 import zipfile
 
+import numpy as np
 import pytest
 
 from aitester.agents.dqn_lstm import DQNLSTMAgent
 from aitester.benchmark import BY_NAME, benchmark_config, exploration_hyperparameters
 from aitester.config import DQNArgs
+from aitester.results import read_run
 from aitester.train import RESUME_CHECKPOINT, train
 from aitester_fakes import make_toy_env
 from test_checkpoints import FAST, assert_same_run, fly_and_learn, run_cfg
@@ -95,3 +97,38 @@ def test_a_checkpoint_of_another_schedule_is_refused_and_one_saved_before_the_sc
     loaded = DQNLSTMAgent(env.observation_space, env.action_space, seed=3, hyperparameters=FAST)
     loaded.load_checkpoint(tmp_path / "old.zip")
     assert (loaded.episode, loaded.epsilon) == (2, saved.epsilon)
+
+
+ALWAYS_EXPLORING = {**FAST, "epsilon_start": 1.0, "epsilon_end": 1.0}
+
+
+@pytest.mark.parametrize("correct_only", [True, False])
+def test_exploring_among_the_correct_events_flies_no_incorrect_one(tmp_path, correct_only):
+    hyperparameters = {**ALWAYS_EXPLORING, "explore_correct_events": correct_only}
+    run = read_run(train(run_cfg(tmp_path / "run", 4, hyperparameters=hyperparameters),
+                         env=make_toy_env(max_episode_steps=20)))
+    incorrect = [s for s in run.steps if not s.correct]
+    assert (not incorrect) if correct_only else len(incorrect) > len(run.steps) / 4
+
+
+def test_the_greedy_action_still_ignores_the_mask():
+    """Only exploration reads the mask: the agent still has to learn the state machine."""
+    env = make_toy_env(max_episode_steps=20)
+    agent = DQNLSTMAgent(env.observation_space, env.action_space, seed=3,
+                         hyperparameters={**FAST, "explore_correct_events": True})
+    obs, info = env.reset(seed=1)
+    greedy, _ = agent.predict(obs, None, True, deterministic=True)
+    none_correct_but_the_greedy = np.zeros(env.action_space.n, np.int8)
+    other = (greedy + 1) % env.action_space.n
+    none_correct_but_the_greedy[other] = 1
+    assert agent.act(obs, None, True, deterministic=True, action_mask=none_correct_but_the_greedy)[0] == greedy
+    agent.args.epsilon_start = agent.args.epsilon_end = 1.0
+    assert {agent.act(obs, None, True, deterministic=False, action_mask=none_correct_but_the_greedy)[0]
+            for _ in range(20)} == {other}
+
+
+def test_the_benchmarks_correct_event_explorations_keep_their_schedules():
+    assert exploration_hyperparameters("budget-linear-correct", 200) == {
+        **exploration_hyperparameters("budget-linear", 200), "explore_correct_events": True}
+    assert exploration_hyperparameters("tenth-exponential-correct", 200) == {
+        **exploration_hyperparameters("tenth-exponential", 200), "explore_correct_events": True}

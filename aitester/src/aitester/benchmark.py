@@ -79,21 +79,25 @@ class BenchmarkAgent:
     """how a ``dqn-lstm`` agent's epsilon falls over the budget, one of :data:`EXPLORATIONS`."""
 
 
-EXPLORATIONS = ("tenth-exponential", "budget-linear")
-"""The epsilon schedules of the benchmark's DQN agents (:func:`exploration_hyperparameters`):
-``tenth-exponential`` decays exponentially with a constant of a tenth of the episode budget (the experiment's
-scaling of Table 3: epsilon 0.09 at episode 50 of 200, 0.017 at 100); ``budget-linear`` falls linearly from 1
-to its floor at the run's last episode, so that exploration lasts the whole test budget."""
+EXPLORATIONS = ("tenth-exponential", "budget-linear", "tenth-exponential-correct", "budget-linear-correct")
+"""How the benchmark's DQN agents explore (:func:`exploration_hyperparameters`): ``tenth-exponential``, epsilon
+decaying exponentially with a constant of a tenth of the episode budget (the experiment's scaling of Table 3:
+epsilon 0.09 at episode 50 of 200, 0.017 at 100); ``budget-linear``, epsilon falling linearly from 1 to its floor
+at the run's last episode, so that exploration lasts the whole test budget; ``-correct``, either with the random
+actions drawn from the events correct in the current state (``explore_correct_events``)."""
 
 
 def exploration_hyperparameters(exploration: str, episodes: int) -> dict:
-    """The ``DQNArgs`` fields that give a run of ``episodes`` episodes the schedule ``exploration``."""
-    if exploration == "tenth-exponential":
+    """The ``DQNArgs`` fields that give a run of ``episodes`` episodes the exploration ``exploration``."""
+    if exploration not in EXPLORATIONS:
+        raise ValueError(f"exploration {exploration!r}: expected one of {EXPLORATIONS}")
+    schedule, correct = exploration.removesuffix("-correct"), exploration.endswith("-correct")
+    if schedule == "tenth-exponential":
         from aitester.experiment import SHORT_BUDGET_EPSILON_DECAY_SHARE
-        return {"epsilon_decay": max(1.0, SHORT_BUDGET_EPSILON_DECAY_SHARE * episodes)}
-    if exploration == "budget-linear":
-        return {"epsilon_schedule": "linear", "epsilon_floor_episode": max(1, episodes - 1)}
-    raise ValueError(f"exploration {exploration!r}: expected one of {EXPLORATIONS}")
+        fields = {"epsilon_decay": max(1.0, SHORT_BUDGET_EPSILON_DECAY_SHARE * episodes)}
+    else:
+        fields = {"epsilon_schedule": "linear", "epsilon_floor_episode": max(1, episodes - 1)}
+    return {**fields, "explore_correct_events": True} if correct else fields
 
 
 AITESTER = "aitester"
@@ -116,6 +120,11 @@ AGENTS = (
 EXPLORATION_VARIANTS = (
     BenchmarkAgent("aitester-budget-linear", "dqn-lstm", "novelty",
                    "AITester with epsilon falling linearly to its floor at the last episode", exploration="budget-linear"),
+    BenchmarkAgent("aitester-correct", "dqn-lstm", "novelty",
+                   "AITester exploring among the events correct in the state", exploration="tenth-exponential-correct"),
+    BenchmarkAgent("aitester-budget-linear-correct", "dqn-lstm", "novelty",
+                   "AITester exploring among the correct events, epsilon falling linearly to the last episode",
+                   exploration="budget-linear-correct"),
 )
 """AITester with another exploration, flown when named (``--agents``): the candidates of the exploration decided
 on development seeds (docs/results/deep-benchmark/README.md)."""

@@ -159,6 +159,11 @@ class DQNArgs:
     epsilon_floor_episode: int = 999
     """the episode at which the ``linear`` schedule reaches ``epsilon_end`` (default: the last of the paper's
     1000)."""
+    explore_correct_events: bool = False
+    """draw epsilon's random action from the events correct in the current state (the environment's action
+    mask) instead of from all of them; the greedy action is still the arg-max over every event, so the agent
+    still learns the state machine from the -1 of an incorrect one. Not in the paper (its exploration is
+    uniform)."""
     hidden_size: int = 10
     """hidden units of each LSTM layer (paper, "Determining LSTM Architecture")."""
     num_layers: int = 3

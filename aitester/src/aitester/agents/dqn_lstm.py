@@ -7,6 +7,8 @@
   update every 10 episodes, epsilon from 1 to 0.01 decaying exponentially per episode with constant 100
   (Table 3; :meth:`aitester.config.DQNArgs.epsilon`), or linearly to the floor at a given episode
   (``epsilon_schedule="linear"``, ``epsilon_floor_episode``: an exploration as long as the test budget).
+  With ``explore_correct_events`` the random action is drawn from the events correct in the current state (the
+  action mask the loops hand over), so exploring spends no step on an incorrect event.
 - Only terminations stop the bootstrap (``(1 - terminated)``); a truncated episode bootstraps from its last
   observation, which the environment keeps.
 - The greedy action is the arg-max over *all* actions, correct or not: the agent has to learn the state
@@ -162,6 +164,7 @@ class DQNLSTMAgent(Agent):
         self.loss_fn = nn.SmoothL1Loss()
         self.memory = ReplayMemory(a.buffer_size, (a.sequence_length, self.obs_dim))
         self.global_step = 0
+        self.uses_action_mask = a.explore_correct_events
 
     def hyperparameters(self) -> dict:
         return self.args.to_dict()
@@ -182,9 +185,13 @@ class DQNLSTMAgent(Agent):
         with torch.no_grad():
             return self.policy(torch.from_numpy(sequence[None])).numpy()[0]
 
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False,
+                action_mask: np.ndarray | None = None):
         sequence = self._sequence(observation, state, episode_start)
         if not deterministic and self.rng.random() < self.epsilon:
+            if action_mask is not None and np.any(action_mask):
+                correct = np.flatnonzero(action_mask)
+                return int(correct[self.rng.integers(len(correct))]), sequence
             return int(self.rng.integers(self.n_actions)), sequence
         return int(np.argmax(self.q_values(sequence))), sequence
 
