@@ -27,18 +27,22 @@ EXACT = 1e-6
 
 
 class CopterWithTestVerbs(CopterCommands):
-    """ArduCopter's verbs and one more, ``Await``, that sends nothing and completes as the test says."""
+    """ArduCopter's verbs and one more, ``Await``, that sends nothing and completes as the test says; with
+    :attr:`refreshing` it has a setpoint to re-send (it counts the re-sends), as most verbs do, else none, as Arm,
+    Takeoff and Land."""
 
     def __init__(self, vehicle):
         super().__init__(vehicle)
         self.completion: Completion | None = None
+        self.refreshing = True
         self.refreshes: list[float] = []
 
     @flight_event("Await")
     def await_completion(self) -> Completion:
         completion = self.completion
+        refresh = lambda: self.refreshes.append(self.vehicle.time_or_zero())  # noqa: E731
         return Completion(completion.description, completion.done, completion.timeout,
-                          refresh=lambda: self.refreshes.append(self.vehicle.time_or_zero()))
+                          refresh=refresh if self.refreshing else None)
 
     @flight_event("EnterAuto")
     def enter_auto(self) -> Completion:
@@ -171,6 +175,20 @@ def test_a_verb_never_done_times_out_at_its_own_timeout_with_its_setpoint_re_sen
     assert_sampled_every_period_from(result, result.t_accepted + 0.5, result.t_accepted + 4.0)
     assert result.t_end == pytest.approx(result.t_accepted + 4.0, abs=EXACT)
     assert len(flight.commands.refreshes) == round(4.0 / WAIT_STEP)  # before each check of the whole window
+
+
+def test_a_pending_verb_is_checked_on_the_telemetry_of_each_check_not_only_of_the_samples(flight):
+    # a completion that holds only between two sample instants: the ATTITUDE the check reads is of 1.1-1.3 s after
+    # the verb (the samples are at 0.5, 1.0, 1.5, ...), with a setpoint to re-send and without one
+    for refreshing in (True, False):
+        flight.commands.refreshing = refreshing
+        start_ms = round(flight.vehicle.vehicle_time() * 1000)
+        flight.commands.completion = Completion(
+            "ATTITUDE of 1.1-1.3 s", lambda: 1100 <= flight.vehicle.latest("ATTITUDE").time_boot_ms - start_ms <= 1300,
+            timeout=3.0)
+        result = flight.execute("Await", window=2.0)
+        assert (result.outcome, result.message) == (Outcome.DONE, "ATTITUDE of 1.1-1.3 s"), refreshing
+        assert result.t_end == pytest.approx(result.t_accepted + 2.0, abs=EXACT)
 
 
 def clock(flight):
