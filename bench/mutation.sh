@@ -146,17 +146,20 @@ EOF
     # bench/pytest_file_order.py: the tests mutmut names for a mutant run in file order (one flight, in order)
     # OMP_NUM_THREADS: torch on one thread, as the CPU time limits of mutmut's runs assume
     local mutmut=(env OMP_NUM_THREADS=1 PYTHONPATH=src:$ROOT/bench nice -n 19 "$PY" -m mutmut run --max-children "$CHILDREN")
-    if [ -z "$SAMPLE" ]; then
-        (cd "$dir" && "${mutmut[@]}" "${functions[@]}" >"mutants-$module.log" 2>&1) ||
-            { tail -20 "$dir/mutants-$module.log"; exit 1; }
-    else
-        local drawn pending=()
-        # mutmut generates the mutants (as its run does first), then the sample is drawn from their names
+    : >"$dir/mutants-$module.log"
+    if [ -z "$SAMPLE" ] && [ ${#functions[@]} -eq 0 ]; then  # mutmut runs what has no result yet
+        (cd "$dir" && "${mutmut[@]}" >"mutants-$module.log" 2>&1) || { tail -20 "$dir/mutants-$module.log"; exit 1; }
+    fi
+    # Named mutants (the functions' globs, a sample) mutmut runs again even when they have a result: so they are
+    # named only while they have none (a stopped run continues), and again once mutmut reset some (a test changed).
+    local drawn pending=() ran="" batch
+    while [ -n "$SAMPLE" ] || [ ${#functions[@]} -gt 0 ]; do
+        # mutmut generates the mutants (as its run does first); then the sample, if any, is drawn from their names
         drawn=$(cd "$dir" && PYTHONPATH=src "$PY" - "$SAMPLE" "mutants-$module" "${functions[@]}" <<'EOF'
 import contextlib, fnmatch, json, os, pathlib, random, sys
 from mutmut.__main__ import (copy_also_copy_files, copy_src_dir, create_mutants, get_mutants_dir,
                              set_mutant_under_test, setup_source_paths, store_lines_covered_by_tests)
-(size, seed), mutants, functions = map(int, sys.argv[1].split(":")), pathlib.Path(sys.argv[2]), sys.argv[3:]
+sample, mutants, functions = sys.argv[1], pathlib.Path(sys.argv[2]), sys.argv[3:]
 set_mutant_under_test("mutant_generation")
 os.makedirs(get_mutants_dir(), exist_ok=True)
 with contextlib.redirect_stdout(sys.stderr):  # what mutmut says while generating; stdout is for the names
@@ -164,18 +167,22 @@ with contextlib.redirect_stdout(sys.stderr):  # what mutmut says while generatin
 results = {name: code for meta in mutants.rglob("*.py.meta")
            for name, code in json.load(open(meta))["exit_code_by_key"].items()
            if not functions or any(fnmatch.fnmatch(name, f) for f in functions)}
-sample = random.Random(seed).sample(sorted(results), min(size, len(results)))
-(mutants / "sample.txt").write_text(f"{len(results)} mutants, sample {size}:{seed}\n" + "".join(f"{n}\n" for n in sample))
-print(" ".join(name for name in sample if results[name] is None))  # those not run yet, in the drawn order
+chosen = sorted(results)
+if sample:
+    size, seed = map(int, sample.split(":"))
+    chosen = random.Random(seed).sample(chosen, min(size, len(chosen)))
+    (mutants / "sample.txt").write_text(f"{len(results)} mutants, sample {sample}\n" + "".join(f"{n}\n" for n in chosen))
+print(" ".join(name for name in chosen if results[name] is None))  # those not run yet, in the drawn order
 EOF
-) || { echo "drawing the sample of $1 failed" >&2; exit 1; }
+) || { echo "listing the mutants of $1 failed" >&2; exit 1; }
         read -ra pending <<<"$drawn"
-        : >"$dir/mutants-$module.log"
-        for ((i = 0; i < ${#pending[@]}; i += SAMPLE_BATCH)); do
-            (cd "$dir" && "${mutmut[@]}" "${pending[@]:i:SAMPLE_BATCH}" >>"mutants-$module.log" 2>&1) ||
+        [ ${#pending[@]} -gt 0 ] && [ "$drawn" != "$ran" ] || break  # all run, or mutmut could not run the rest
+        ran=$drawn batch=${SAMPLE:+$SAMPLE_BATCH}
+        for ((i = 0; i < ${#pending[@]}; i += ${batch:-${#pending[@]}})); do
+            (cd "$dir" && "${mutmut[@]}" "${pending[@]:i:${batch:-${#pending[@]}}}" >>"mutants-$module.log" 2>&1) ||
                 { tail -20 "$dir/mutants-$module.log"; exit 1; }
         done
-    fi
+    done
     (cd "$dir" && "$PY" - "$package" "mutants-$module" "$SAMPLE" <<'EOF'
 import ast, collections, difflib, json, math, pathlib, sys
 from mutmut.stats import status_by_exit_code
