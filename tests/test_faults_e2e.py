@@ -153,3 +153,18 @@ def test_a_fault_free_flight_that_once_violated_now_violates_nothing(gateway, fl
     run_files = {str(f.resolve()) for f in DEFAULT_CONSTRAINTS}
     run_constraints = {c["id"] for c in gateway.describe()["constraints"] if str(Path(c["file"]).resolve()) in run_files}
     assert violated(gateway, events, [], tmp_path) & run_constraints == set(), why
+
+
+THROTTLE_TAKE_OFF_HOLD = ["armUAV", "increaseThrust", "holdAlt"]
+"""ALT_HOLD entered at the 8 m/s climb of the throttle take-off (IncreaseThrust from Armed), the fastest climb the
+model's events fly."""
+
+
+def test_althold_brakes_a_throttle_take_off_without_a_false_alarm_and_the_carry_fault_still_shows(gateway, fault_free,
+                                                                                                   tmp_path):
+    """Fault-free, ALT_HOLD brakes the climb within AltitudeHold's settle time (ArduCopter.settle.json) and holds
+    its altitude without flying back down: D10_althold_climb_rate holds. With ALTHOLD_CLIMB_CARRY on, the same
+    flight carries on climbing, and D10 fails."""
+    assert "D10_althold_climb_rate" not in fault_free(THROTTLE_TAKE_OFF_HOLD)
+    assert "D10_althold_climb_rate" in violated(gateway, THROTTLE_TAKE_OFF_HOLD, ["ALTHOLD_CLIMB_CARRY"], tmp_path,
+                                                DEEP_WINDOW)

@@ -50,3 +50,37 @@ def test_GuidedEnteredInAFastDescentStopsItInTheAir(gcs):
     assert steepest < 35.0, f"tilted {steepest:.0f} deg"
     assert not [t for t in g.texts if "Crash" in t], g.texts
     assert of(msgs, "HEARTBEAT")[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+THROTTLE_ABOVE_CENTRE = 1700  # PWM, the command layer's IncreaseThrust stick (RC_CENTRE + THROTTLE_STEP)
+
+
+def sticks(g, throttle: int) -> None:
+    g.m.mav.rc_channels_override_send(1, 1, 1500, 1500, throttle, 1500, 65535, 65535, 65535, 65535)
+
+
+def test_AltHoldEnteredInAThrottleClimbBrakesItAndDoesNotFlyBackDown(gcs):
+    """The throttle take-off (IncreaseThrust from Armed: STABILIZE, 3 s above centre) climbs at 8 m/s; ALT_HOLD
+    entered then brakes it along AC_PosControl's shaped path, whose acceleration feeds forward into the throttle
+    and which waits while the throttle is at its limit, so the vehicle stops where its setpoint does: it neither
+    overshoots it by metres nor flies back down faster than D10_althold_climb_rate's 1 m/s."""
+    g = gcs()
+    g.advance(5.0)
+    assert g.set_mode("STABILIZE") == mavlink.MAV_RESULT_ACCEPTED
+    assert g.arm() == mavlink.MAV_RESULT_ACCEPTED
+    for _ in range(6):
+        sticks(g, THROTTLE_ABOVE_CENTRE)
+        entry = of(g.advance(0.5), "GLOBAL_POSITION_INT")[-1]
+    assert -entry.vz / 100 > 7.0, f"the throttle climb reached only {-entry.vz / 100:.1f} m/s"
+    sticks(g, 1500)
+    assert g.set_mode("ALT_HOLD") == mavlink.MAV_RESULT_ACCEPTED
+    held = []
+    for _ in range(16):
+        sticks(g, 1500)
+        held += of(g.advance(0.5), "GLOBAL_POSITION_INT")
+    peak = max(range(len(held)), key=lambda i: held[i].relative_alt)
+    fastest_down = max(m.vz for m in held[peak:]) / 100
+    final = held[-1].relative_alt / 1000
+    assert fastest_down < 1.0, f"flew back down at {fastest_down:.2f} m/s after its peak"
+    assert held[peak].relative_alt / 1000 - final < 0.5, (held[peak].relative_alt / 1000, final)
+    assert abs(held[-1].vz) < 30, f"still moving {held[-1].vz / 100:.2f} m/s vertically 8 s after the entry"

@@ -36,7 +36,7 @@ cdef class AttitudeController:
 cdef class PositionController:
     cdef public Gains gains
     cdef public double tn, te, tvn, tve, tan, tae, vi_n, vi_e, last_ve_n, last_ve_e
-    cdef public double talt, tclimb, acc_i, acc_err
+    cdef public double talt, tclimb, acc_i, acc_err, limit_z, climb_err, taccel_z
     cpdef void reset_xy(self, double n, double e, double vn, double ve)
     @cython.locals(dn=double, de=double, dist=double, want=double, wn=double, we=double)
     cpdef void shape_xy_to(self, double goal_n, double goal_e, double speed, double accel)
@@ -48,7 +48,7 @@ cdef class PositionController:
     cpdef void reset_z(self, double alt, double climb)
     @cython.locals(err=double, want=double)
     cpdef void shape_z_to(self, double goal_alt, double up, double down, double accel)
-    @cython.locals(gain=double, rise=double, fall=double)
+    @cython.locals(gain=double, rise=double, fall=double, step=double, lagging=bint)
     cpdef void shape_z_rate(self, double want_climb, double accel, double up=*, double down=*)
     @cython.locals(cmd_climb=double, accel_target=double, err_cmss=double, alpha=double, thr=double, g=Gains)
     cpdef double throttle(self, double alt, double climb, double accel_up, double tilt_cos, bint integrate)

@@ -201,6 +201,9 @@ class PositionController:
         self.tclimb = climb
         self.acc_i = 0.0
         self.acc_err = 0.0
+        self.limit_z = 0.0  # +1: the last throttle was at its upper limit, -1: at its lower, 0: neither
+        self.climb_err = 0.0  # the last commanded climb rate minus the measured one, m/s
+        self.taccel_z = 0.0  # acceleration of the climb-rate setpoint in its last step, m/s/s (feed-forward)
 
     def shape_z_to(self, goal_alt: float, up: float, down: float, accel: float) -> None:
         err = goal_alt - self.talt
@@ -212,7 +215,10 @@ class PositionController:
         limits (``up``, ``down`` m/s; 0: no limit), such as the climb or descent a mode inherits as it is entered,
         changes at ``accel`` times twice its speed over the limit (AC_PosControl::calculate_overspeed_gain), downwards
         at most ACCEL_Z_DOWN_MAX: a descent of 7 m/s entered into GUIDED stops within metres, not over the 25 m
-        WPNAV_ACCEL_Z would take."""
+        WPNAV_ACCEL_Z would take. While the throttle is at a limit and the vehicle lags the setpoint that way, the
+        setpoint waits for it (AP_Math's update_pos_vel_accel with AC_PosControl's limit vector): a fast climb
+        that the motors at idle brake more slowly than the setpoint would is stopped where the vehicle can stop,
+        not overshot and flown back down."""
         gain = 1.0
         if down > 0.0 and self.tclimb < -down:
             gain = OVERSPEED_GAIN_Z * -self.tclimb / down
@@ -220,21 +226,29 @@ class PositionController:
             gain = OVERSPEED_GAIN_Z * self.tclimb / up
         rise = accel * gain * DT
         fall = min(accel * gain, ACCEL_Z_DOWN_MAX) * DT
-        self.tclimb += clamp(want_climb - self.tclimb, -fall, rise)
-        self.talt += self.tclimb * DT
+        lagging = self.climb_err * self.limit_z > 0.0
+        step = clamp(want_climb - self.tclimb, -fall, rise)
+        if lagging and step * self.limit_z > 0.0:
+            step = 0.0
+        self.tclimb += step
+        self.taccel_z = step / DT
+        if not (lagging and self.tclimb * self.limit_z > 0.0):
+            self.talt += self.tclimb * DT
 
     def throttle(self, alt: float, climb: float, accel_up: float, tilt_cos: float, integrate: bool) -> float:
         """Throttle 0..1 from the altitude setpoint; accel_up is the measured vertical acceleration."""
         g = self.gains
         cmd_climb = self.tclimb + g.posz_p * (self.talt - alt)
-        accel_target = g.velz_p * (cmd_climb - climb)
+        accel_target = g.velz_p * (cmd_climb - climb) + self.taccel_z
         err_cmss = (accel_target - accel_up) * 100.0
         alpha = DT / (DT + 1.0 / (2.0 * math.pi * ACCEL_Z_ERROR_FILTER_HZ))
         self.acc_err += alpha * (err_cmss - self.acc_err)
         if integrate:
             self.acc_i = clamp(self.acc_i + self.acc_err * g.accz_i * DT * 0.001, -g.accz_imax, g.accz_imax)
-        thr = g.hover + g.accz_p * self.acc_err * 0.001 + self.acc_i
-        return clamp(thr / max(tilt_cos, 0.5), 0.0, 1.0)
+        thr = (g.hover + g.accz_p * self.acc_err * 0.001 + self.acc_i) / max(tilt_cos, 0.5)
+        self.climb_err = cmd_climb - climb
+        self.limit_z = 1.0 if thr >= 1.0 else -1.0 if thr <= 0.0 else 0.0
+        return clamp(thr, 0.0, 1.0)
 
 
 def accel_to_lean(an: float, ae: float, yaw: float) -> tuple[float, float]:
