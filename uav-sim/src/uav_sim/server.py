@@ -333,13 +333,14 @@ class Simulator:
         self._track_rtf()
 
     def _end_grant(self) -> None:
-        """Close the grant with SYSTEM_TIME and send what it produced, then take what came during it at this
-        instant, as if paused here, up to the next grant among it: a client that sent several grants at once
-        (pipelined, each after what it wanted taken before it) gets them back to back, what followed the next
-        grant waits for that grant's end, and the client reads one grant's telemetry while the next one runs."""
+        """Close the grant with SYSTEM_TIME, then take what came during it at this instant, as if paused here, up
+        to the next grant among it: a client that sent several grants at once (pipelined, each after what it
+        wanted taken before it) gets them back to back, and what followed the next grant waits for that grant's
+        end. What they produced leaves in one write once the last of them ended (paused): one wake-up of the
+        client per round trip instead of one per grant, which cost both sides more CPU than decoding one grant
+        while the next runs saved."""
         self.grant_until = None
         self.broadcast(self._system_time())
-        self._flush()
         deferred, self.deferred = self.deferred, []
         for i, (link, m) in enumerate(deferred):
             if self.grant_until is not None:
