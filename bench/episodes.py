@@ -11,7 +11,7 @@ last line ``episodes_per_hour=<n>``.
     .venv/bin/python bench/episodes.py [--agent dqn-lstm|masked-random] [--episodes 6] [--steps 60] [--seed 1]
                                        [--faults A,B] [--profile DIR] [--num-envs 1,2]
                                        [--compare-round-trips | --compare-streams | --compare-checks |
-                                        --compare-acks]
+                                        --compare-acks | --compare-marks]
 
 ``--compare-round-trips`` flies each measured episode twice in one run, on one simulator and gateway: with one
 lockstep round trip per grant (``UastVehicle.pipelined_grants`` off, how every grant was waited for before the
@@ -24,7 +24,9 @@ armable, the completion checks' ones at the sample instants where the pending ch
 them once a window has nothing left to check);
 ``--compare-checks`` streamed when read but the completion checks' messages every 0.1 s throughout
 (``UastVehicle.checks_at_samples`` off), against all of it; ``--compare-acks`` every lockstep grant acknowledged
-(``UastVehicle.ack_every_grant`` on, as before), against only a refused one.
+(``UastVehicle.ack_every_grant`` on, as before), against only a refused one; ``--compare-marks`` one grant per
+completion check (``UastVehicle.marked_grants`` off, as before), against one grant per sample where nothing is
+re-sent between the checks.
 
 ``--num-envs 1,2`` (masked-random only) runs the workload in ``gymnasium.vector.AsyncVectorEnv`` instead, one
 process per environment with its own simulator and its own gateway, once per count given, and prints each
@@ -224,6 +226,7 @@ class Pass:
     streams_as_read: bool = True
     checks_at_samples: bool = True
     ack_every_grant: bool = False
+    marked_grants: bool = True
     wall: float = 0.0
     steps: int = 0
     vehicle_time: float = 0.0
@@ -266,6 +269,7 @@ class Flyer:
         vehicle.streams_as_read = self.figures.streams_as_read
         vehicle.checks_at_samples = self.figures.checks_at_samples
         vehicle.ack_every_grant = self.figures.ack_every_grant
+        vehicle.marked_grants = self.figures.marked_grants
         if processes is None:
             run_episode(self.recorder, self.agent, episode, learn=self.learn)
             return
@@ -338,11 +342,14 @@ def main() -> int:
                          help="also fly the episodes with the completion checks' telemetry every 0.1 s throughout")
     compare.add_argument("--compare-acks", action="store_true",
                          help="also fly the episodes with every lockstep grant acknowledged (as before)")
+    compare.add_argument("--compare-marks", action="store_true",
+                         help="also fly the episodes with one lockstep grant per completion check (as before)")
     args = p.parse_args()
     baseline = ([Pass("round_trip_per_grant", pipelined=False)] if args.compare_round_trips
                 else [Pass("streams_every_0.1s", streams_as_read=False)] if args.compare_streams
                 else [Pass("checks_every_0.1s", checks_at_samples=False)] if args.compare_checks
-                else [Pass("ack_every_grant", ack_every_grant=True)] if args.compare_acks else [])
+                else [Pass("ack_every_grant", ack_every_grant=True)] if args.compare_acks
+                else [Pass("grant_per_check", marked_grants=False)] if args.compare_marks else [])
     faults = tuple(f for f in args.faults.split(",") if f)
     if args.num_envs:
         if args.agent != "masked-random" or args.profile or baseline:

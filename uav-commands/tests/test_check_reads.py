@@ -30,8 +30,9 @@ AFTER_RESET = ("Arm", "Disarm", "Arm", "Takeoff", "Land")
 """Disarm's check on the ground, and Land's."""
 
 
-def fly(checks_at_samples: bool) -> tuple[list[tuple], dict[str, list[tuple]], int, set[tuple[str, str]]]:
-    """Fly :data:`FLIGHT`, reset, :data:`AFTER_RESET`: each event's record, each event's (vehicle ms, result)
+def fly(**settings: bool) -> tuple[list[tuple], dict[str, list[tuple]], int, set[tuple[str, str]]]:
+    """Fly :data:`FLIGHT`, reset, :data:`AFTER_RESET` with the vehicle's ``settings`` (``checks_at_samples``,
+    ``marked_grants``): each event's record, each event's (vehicle ms, result)
     of every completion check (and Flip's greatest roll, which every ATTITUDE moves), how many check messages
     arrived, and the (event, message) of each message a check read through ``latest`` but does not name."""
     with EmbeddedVehicle(instance=first_free_instance(range(20, 200)), seed=5) as simulator:
@@ -42,7 +43,8 @@ def fly(checks_at_samples: bool) -> tuple[list[tuple], dict[str, list[tuple]], i
             received[0] += 1
 
         try:
-            vehicle.checks_at_samples = checks_at_samples
+            for name, value in settings.items():
+                setattr(vehicle, name, value)
             for name in CHECK_MESSAGES:
                 vehicle.add_message_listener(name, count)
             commands, observer = command_set(vehicle), StateObserver(vehicle, period=PERIOD)
@@ -82,14 +84,14 @@ def fly(checks_at_samples: bool) -> tuple[list[tuple], dict[str, list[tuple]], i
                 r = commands.execute(event, observer=observer, window=3.0)
                 records.append((event, r.outcome, r.message, r.t_start, r.t_accepted, r.t_end, r.mode, r.armed,
                                 r.sample_times, r.samples))
-            return records, checks, received[0], unnamed
+            return records, checks, received[0], unnamed, vehicle.grants
         finally:
             vehicle.close()
 
 
 def test_every_verbs_checks_see_what_they_saw_with_the_check_messages_every_step():
-    declared, declared_checks, fewer, unnamed = fly(checks_at_samples=True)
-    every_step, every_step_checks, all_of_them, _ = fly(checks_at_samples=False)
+    declared, declared_checks, fewer, unnamed, _ = fly(checks_at_samples=True)
+    every_step, every_step_checks, all_of_them, _, _ = fly(checks_at_samples=False)
     assert not unnamed
     for a, b in zip(declared, every_step, strict=True):
         assert a == b, f"{a[0]}: differs"
@@ -99,3 +101,14 @@ def test_every_verbs_checks_see_what_they_saw_with_the_check_messages_every_step
     assert fewer < 0.6 * all_of_them, (fewer, all_of_them)
     outcomes = [r[1].name for r in declared if r[0] != "reset"]
     assert outcomes.count("DONE") >= 25, list(zip(FLIGHT + AFTER_RESET, outcomes))
+
+
+def test_one_grant_per_sample_where_nothing_is_re_sent_checks_and_flies_as_one_grant_per_check():
+    """``UastVehicle.marked_grants``: a window that re-sends nothing grants up to its next sample in one grant,
+    which the simulator ends each 0.1 s within with a SYSTEM_TIME, at which the check runs as before."""
+    marked, marked_checks, _, _, grants = fly(marked_grants=True)
+    one_each, one_each_checks, _, _, old_grants = fly(marked_grants=False)
+    for a, b in zip(marked, one_each, strict=True):
+        assert a == b, f"{a[0]}: differs"
+    assert marked_checks == one_each_checks
+    assert grants < 0.6 * old_grants, (grants, old_grants)  # Takeoff, Land, RTL, Goto, Arm re-send nothing

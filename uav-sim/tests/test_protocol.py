@@ -101,6 +101,24 @@ def test_GrantAskingForRefusalAcksOnlyIsClosedBySystemTimeAloneAndARefusalIsStil
     assert g.command(MAV_CMD_USER_1, 0.0, GRANT_ACKS_REFUSALS_ONLY) == mavlink.MAV_RESULT_DENIED
 
 
+def test_GrantWithMarksEndsEachOfThemWithASystemTimeAfterThatInstantsTelemetry(gcs):
+    """param3 (GRANT_MARKS_PARAM) = 0.1: a 0.3 s grant sends a SYSTEM_TIME at 0.1 and 0.2 s as well as at its end,
+    each after the messages of its instant, as three 0.1 s grants sent together would."""
+    from uav_sim.server import GRANT_ACKS_REFUSALS_ONLY, MAV_CMD_USER_1
+    g = gcs()
+    assert g.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, -1) == 0
+    assert g.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ATTITUDE, 100_000) == 0
+    g.advance(1.0)
+    t0 = g.boot_ms()
+    start = len(g.log)
+    g.m.mav.command_long_send(1, 1, MAV_CMD_USER_1, 0, 0.3, GRANT_ACKS_REFUSALS_ONLY, 0.1, 0, 0, 0, 0)
+    g.wait(lambda m: m.get_type() == "SYSTEM_TIME" and m.time_boot_ms == t0 + 300, "the grant's end")
+    received = [m for m in g.log[start:] if m.get_type() in ("SYSTEM_TIME", "ATTITUDE")]
+    assert [(m.get_type(), m.time_boot_ms - t0) for m in received] == [
+        ("ATTITUDE", 100), ("SYSTEM_TIME", 100), ("ATTITUDE", 200), ("SYSTEM_TIME", 200),
+        ("ATTITUDE", 300), ("SYSTEM_TIME", 300)]
+
+
 def test_RebootReturnsHomeDisarmedAtTimeZero(gcs):
     g = gcs()
     g.takeoff(10.0, settle=5.0)

@@ -77,6 +77,10 @@ LOCKSTEP_GRANT_COMMAND = 31010  # MAV_CMD_USER_1, docs/INTERFACES.md "Lockstep"
 GRANT_ACKS_REFUSALS_ONLY = 1
 """``param2`` of a lockstep grant: the simulator acknowledges it only if it refuses it (the grant's closing
 SYSTEM_TIME says it ran)."""
+GRANT_MARK_MS_GRID = 1
+"""ms: how exactly the targets of :meth:`UastVehicle.advance_through` must be evenly spaced to be granted as one
+grant whose ``param3`` (the spacing) makes the simulator end each of them with a SYSTEM_TIME, as if granted one
+by one (docs/INTERFACES.md "Lockstep")."""
 LOCKSTEP_UNSTREAMED = ("SYSTEM_TIME",)
 """Not streamed in lockstep: the simulator's own SYSTEM_TIME then marks the end of a grant, after everything
 the grant sent (a streamed one stamped with the same time could come before the other messages of that step)."""
@@ -186,6 +190,11 @@ class UastVehicle(dronekit.Vehicle):
         wake a waiter do not wake it (five grants send five ACKs, five SYSTEM_TIMEs and five HEARTBEATs)."""
         self._refused_grants: list[int] = []
         """MAV_RESULT of every lockstep grant the vehicle refused."""
+        self.marked_grants = True
+        """In lockstep, :meth:`advance_through` with nothing to send between its targets grants them as one grant
+        that the simulator ends each of them within with a SYSTEM_TIME (its ``param3``); False sends one grant per
+        target, as before: the same flight and checks, kept to measure the difference (bench/episodes.py
+        --compare-marks) and to test that."""
         self.ack_every_grant = False
         """In lockstep, every grant is acknowledged by the simulator, as before :data:`GRANT_ACKS_REFUSALS_ONLY`;
         False asks for an ACK only of a refused grant. Nothing reads an accepted grant's ACK, so both fly the
@@ -386,7 +395,9 @@ class UastVehicle(dronekit.Vehicle):
         grant's end, the instant it would have been paused at, so the flight is the same, bit for bit; and
         ``after_each`` runs in DroneKit's reader thread at each grant's closing SYSTEM_TIME, which comes after
         every other message of that instant. All the targets cost one round trip instead of one each, and
-        without ``before_each`` and ``after_each`` one grant, to the last target: nothing happens at the others."""
+        without ``before_each`` and ``after_each`` one grant, to the last target: nothing happens at the others;
+        without ``before_each`` (with :attr:`marked_grants`) evenly spaced targets are one grant too, which the
+        simulator ends each target within with a SYSTEM_TIME, as it ends a grant."""
         if not targets:
             return
         if not (self.lockstep and self.pipelined_grants):
@@ -402,20 +413,25 @@ class UastVehicle(dronekit.Vehicle):
         if before_each is None and after_each is None:
             targets = targets[-1:]
         now = self.time_or_zero()
+        spacing = self._even_spacing(now, targets) if before_each is None and self.marked_grants else None
         self.check_link()
         with self._cond:
             ended, refused = self._system_times, len(self._refused_grants)
             self._at_grant_end, self._at_grant_end_error = after_each, None
             self._pipelined_wait = (ended + len(targets), refused + 1)
         try:
-            for target in targets:
-                if target <= now:
-                    raise ValueError(f"lockstep targets must increase from {now:.3f} s, got {list(targets)}")
-                if before_each is not None:
-                    before_each()
-                self._send_grant(target - now)
-                now = target
-            self.grants += len(targets)
+            if spacing is not None:  # one grant that the simulator ends each target within with a SYSTEM_TIME
+                self._send_grant(targets[-1] - now, spacing)
+                self.grants += 1
+            else:
+                for target in targets:
+                    if target <= now:
+                        raise ValueError(f"lockstep targets must increase from {now:.3f} s, got {list(targets)}")
+                    if before_each is not None:
+                        before_each()
+                    self._send_grant(target - now)
+                    now = target
+                self.grants += len(targets)
             self.round_trips += 1
             self._wait_vehicle(lambda: self._system_times >= ended + len(targets)
                                or len(self._refused_grants) > refused, targets[-1])
@@ -427,12 +443,23 @@ class UastVehicle(dronekit.Vehicle):
         if self._at_grant_end_error is not None:
             raise self._at_grant_end_error
 
-    def _send_grant(self, seconds: float) -> None:
-        """The lockstep grant of ``seconds`` of vehicle time; its ACK is not waited for: a refusal is counted as
-        it arrives, the grant's end is its closing SYSTEM_TIME."""
+    @staticmethod
+    def _even_spacing(now: float, targets: Sequence[float]) -> float | None:
+        """The spacing of ``targets`` from ``now`` when there are several and they are evenly spaced (to
+        :data:`GRANT_MARK_MS_GRID`), else None."""
+        steps_ms = [round((b - a) * 1000) for a, b in zip([now, *targets], targets)]
+        if len(targets) < 2 or any(abs(ms - steps_ms[0]) >= GRANT_MARK_MS_GRID for ms in steps_ms) \
+                or steps_ms[0] <= 0:
+            return None
+        return steps_ms[0] / 1000.0
+
+    def _send_grant(self, seconds: float, marks_every: float = 0.0) -> None:
+        """The lockstep grant of ``seconds`` of vehicle time (a SYSTEM_TIME also at every ``marks_every`` s within
+        it); its ACK is not waited for: a refusal is counted as it arrives, the grant's end is its closing
+        SYSTEM_TIME."""
         self.send_mavlink(self.message_factory.command_long_encode(
             0, 0, LOCKSTEP_GRANT_COMMAND, 0, seconds, 0 if self.ack_every_grant else GRANT_ACKS_REFUSALS_ONLY,
-            0, 0, 0, 0, 0))
+            marks_every, 0, 0, 0, 0))
 
     def _wait_vehicle(self, predicate: Callable[[], bool], target: float) -> None:
         """Wait for ``predicate`` while vehicle time moves; :class:`VehicleLost` if it stands still."""

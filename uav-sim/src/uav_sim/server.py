@@ -36,6 +36,10 @@ MAV_CMD_USER_1 = 31010
 GRANT_ACKS_REFUSALS_ONLY = 1
 """``param2`` of a lockstep grant asking for a COMMAND_ACK only if the grant is refused: its closing SYSTEM_TIME
 says it ran, and an ACK per grant would be a quarter of the messages of a lockstep episode."""
+GRANT_MARKS_PARAM = 2
+"""Index of the grant's ``param3``: vehicle seconds (> 0) at whose every multiple within the grant the simulator
+also sends a SYSTEM_TIME, after every message of that instant, as if the grant were that many grants of it sent
+together: a client that only reads between them needs one grant instead of several."""
 GCS_SYSID = 255  # ArduPilot's SYSID_MYGCS: the ground station whose HEARTBEATs the GCS failsafe watches
 
 S = mavlink
@@ -157,6 +161,8 @@ class Simulator:
         self.listener: socket.socket | None = None
         self.udp_sock: socket.socket | None = None
         self.grant_until: float | None = None  # lockstep: vehicle time the current grant runs to
+        self.grant_mark: float | None = None  # vehicle time of the current grant's next SYSTEM_TIME before its end
+        self.grant_mark_every = 0.0
         self.deferred: list[tuple[Link, object]] = []
         self.next_heartbeat = 0.0
         self.wall_heartbeat = 0.0
@@ -323,14 +329,23 @@ class Simulator:
             steps = FREE_RUN_CHUNK if self.grant_until is None else GRANT_CHUNK
         if self.grant_until is not None:
             steps = min(steps, max(0, round((self.grant_until - c.t) / DT)))
+            if self.grant_mark is not None:
+                steps = min(steps, max(0, round((self.grant_mark - c.t) / DT)))
         for _ in range(steps):
             c.step()
             self._after_step()
         self.paused_heartbeat = self._heartbeat()
         if self.grant_until is not None and c.t >= self.grant_until - DT / 2:
             self._end_grant()
+        elif self.grant_mark is not None and c.t >= self.grant_mark - DT / 2:
+            self.broadcast(self._system_time())
+            self._set_grant_mark(self.grant_mark + self.grant_mark_every)
         self.poll(0.0)
         self._track_rtf()
+
+    def _set_grant_mark(self, at: float) -> None:
+        """The current grant's next SYSTEM_TIME before its end at vehicle time ``at``, if it is before the end."""
+        self.grant_mark = at if self.grant_until is not None and at < self.grant_until - DT / 2 else None
 
     def _end_grant(self) -> None:
         """Close the grant with SYSTEM_TIME, then take what came during it at this instant, as if paused here, up
@@ -339,7 +354,7 @@ class Simulator:
         end. What they produced leaves in one write once the last of them ended (paused): one wake-up of the
         client per round trip instead of one per grant, which cost both sides more CPU than decoding one grant
         while the next runs saved."""
-        self.grant_until = None
+        self.grant_until = self.grant_mark = None
         self.broadcast(self._system_time())
         deferred, self.deferred = self.deferred, []
         for i, (link, m) in enumerate(deferred):
@@ -398,7 +413,7 @@ class Simulator:
         self._cache_t = -1.0  # a reboot at 0 s must not reuse what the previous boot built at 0 s
         self.paused_heartbeat = self._heartbeat()
         self.next_heartbeat = 0.0
-        self.grant_until = None
+        self.grant_until = self.grant_mark = None
         for link in self.links:
             for name in link.next_due:
                 link.next_due[name] = 0.0
@@ -654,7 +669,7 @@ class Simulator:
         if name == "SIM_SPEEDUP":
             self.anchor_wall, self.anchor_t = time.monotonic(), self.vehicle.t
         if was_lockstep and not self.lockstep:
-            self.grant_until = None
+            self.grant_until = self.grant_mark = None
         self.broadcast(self._param_value(self.params.index[name]))
 
     def _on_request_data_stream(self, link, msg) -> None:
@@ -739,6 +754,8 @@ class Simulator:
             if not self.lockstep or p[0] <= 0:
                 return DENIED
             self.grant_until = c.t + round(p[0] / DT) * DT
+            self.grant_mark_every = round(p[GRANT_MARKS_PARAM] / DT) * DT if p[GRANT_MARKS_PARAM] > 0 else 0.0
+            self._set_grant_mark(c.t + self.grant_mark_every if self.grant_mark_every > 0 else math.inf)
             self.anchor_wall, self.anchor_t = time.monotonic(), c.t
             return None if p[1] == GRANT_ACKS_REFUSALS_ONLY else ACCEPTED
         result = c.command(cmd, p, frame)
