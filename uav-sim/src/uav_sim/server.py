@@ -175,12 +175,15 @@ class Simulator:
         self.stopped = False
         self._cache_t = -1.0
         self._cache: dict[str, object] = {}
+        self._builders = {name: getattr(self, "_" + name.lower()) for name in STREAMABLE}
         self.noise_seed = int(self.params["SIM_SEED"])  # as of the last boot, as the vehicle's own RNG takes it
         self._noise_rng = random.Random()
-        # HEARTBEAT as of the newest physics step: the wall-time keepalive while paused repeats it, so that a
-        # command acted on at the paused time shows in telemetry only from the next step, however long the
-        # pause lasts in wall time (otherwise when a client learns e.g. "armed" would depend on wall time)
-        self.paused_heartbeat = self._heartbeat()
+        # HEARTBEAT's fields (vehicle.heartbeat()) as of the newest physics step: the wall-time keepalive while
+        # paused sends them, so that a command acted on at the paused time shows in telemetry only from the next
+        # step, however long the pause lasts in wall time (otherwise when a client learns e.g. "armed" would
+        # depend on wall time). The fields, not the message: they are taken after every run of steps, and the
+        # message is built only where a keepalive is sent.
+        self.paused_heartbeat = self.vehicle.heartbeat()
 
     # -- sockets -----------------------------------------------------------------------------------------
     def open(self) -> str:
@@ -310,8 +313,9 @@ class Simulator:
             now = time.monotonic()
             if now >= self.wall_heartbeat:
                 self.wall_heartbeat = now + HEARTBEAT_PERIOD
+                keepalive = self._heartbeat_of(self.paused_heartbeat)
                 for link in self.links:
-                    link.send(self.paused_heartbeat)
+                    link.send(keepalive)
             self.poll(max(0.0, self.wall_heartbeat - now))
             self.anchor_wall, self.anchor_t = time.monotonic(), c.t
             return
@@ -331,10 +335,15 @@ class Simulator:
             steps = min(steps, max(0, round((self.grant_until - c.t) / DT)))
             if self.grant_mark is not None:
                 steps = min(steps, max(0, round((self.grant_mark - c.t) / DT)))
+        due = self._next_due()
         for _ in range(steps):
             c.step()
-            self._after_step()
-        self.paused_heartbeat = self._heartbeat()
+            # _after_step's own tests, inlined: most steps send nothing, and calling it to find that out cost
+            # about a tenth of a free-running step's CPU
+            if c.texts or not c.home_sent or c.t + DT / 2 >= due:
+                self._after_step()
+                due = self._next_due()
+        self.paused_heartbeat = c.heartbeat()
         if self.grant_until is not None and c.t >= self.grant_until - DT / 2:
             self._end_grant()
         elif self.grant_mark is not None and c.t >= self.grant_mark - DT / 2:
@@ -398,6 +407,15 @@ class Simulator:
             if due_by >= link.next_any:
                 self._emit_streams(link, t, due_by)
 
+    def _next_due(self) -> float:
+        """The vehicle time of the next HEARTBEAT or stream message due (``_after_step`` sends what falls due
+        within half a step of it)."""
+        due = self.next_heartbeat
+        for link in self.links:
+            if link.next_any < due:
+                due = link.next_any
+        return due
+
     def _emit_streams(self, link: Link, t: float, due_by: float) -> None:
         due = link.next_due
         for name, interval in link.intervals.items():
@@ -411,7 +429,7 @@ class Simulator:
         self.vehicle.reboot()
         self.noise_seed = int(self.params["SIM_SEED"])
         self._cache_t = -1.0  # a reboot at 0 s must not reuse what the previous boot built at 0 s
-        self.paused_heartbeat = self._heartbeat()
+        self.paused_heartbeat = self.vehicle.heartbeat()
         self.next_heartbeat = 0.0
         self.grant_until = self.grant_mark = None
         for link in self.links:
@@ -432,7 +450,7 @@ class Simulator:
         cache = self._instant_cache()
         msg = cache.get(name)
         if msg is None:
-            msg = cache[name] = getattr(self, "_" + name.lower())()
+            msg = cache[name] = self._builders[name]()
         return msg
 
     def _noise(self, name: str):
@@ -458,7 +476,11 @@ class Simulator:
         link.send(self._heartbeat())
 
     def _heartbeat(self):
-        base, custom_mode, state = self.vehicle.heartbeat()
+        return self._heartbeat_of(self.vehicle.heartbeat())
+
+    def _heartbeat_of(self, fields: tuple[int, int, int]):
+        """HEARTBEAT of the vehicle's base_mode, custom_mode and system_status (``vehicle.heartbeat()``)."""
+        base, custom_mode, state = fields
         return mavlink.MAVLink_heartbeat_message(self.vehicle.MAV_TYPE, S.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
                                                  custom_mode, state, 3)
 
