@@ -140,7 +140,7 @@ class Vehicle:
     def rc_in(self, ch: int) -> float:
         """Channel ch (1-based) PWM: a live override wins over the simulated transmitter."""
         i = ch - 1
-        if self.rc_override[i] and self.t - self.rc_override_t[i] <= self.params["RC_OVERRIDE_TIME"]:
+        if self.rc_override[i] and self.t - self.rc_override_t[i] <= self.params.values["RC_OVERRIDE_TIME"]:
             return self.rc_override[i]
         return self.rc[i]
 

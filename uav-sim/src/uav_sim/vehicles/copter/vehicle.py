@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 
+# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
+from cython.cimports.libc.math import atan2, cos, sin, sqrt
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
@@ -147,7 +149,7 @@ class Copter(Vehicle):
         """Rangefinder reading in m (faults applied), clipped to its range."""
         p = self.params.values
         roll, pitch, _ = self.air.euler()
-        tilt = max(math.cos(roll) * math.cos(pitch), 0.1)
+        tilt = max(cos(roll) * cos(pitch), 0.1)
         d = max(0.0, -self.air.pd) / tilt + 0.1  # sensor 10 cm above the ground contact
         if self.fault["RNGFND_LIE"]:
             d = 0.5 * d + 3.0
@@ -387,8 +389,8 @@ class Copter(Vehicle):
         elif self.mode == CIRCLE:
             radius = p["CIRCLE_RADIUS"] * CM
             yaw = self.air.euler()[2]
-            self.circle_center = (n + radius * math.cos(yaw), e + radius * math.sin(yaw))
-            self.circle_angle = math.atan2(e - self.circle_center[1], n - self.circle_center[0])
+            self.circle_center = (n + radius * cos(yaw), e + radius * sin(yaw))
+            self.circle_angle = atan2(e - self.circle_center[1], n - self.circle_center[0])
             self.circle_rate = 0.0
         elif self.mode == FLIP:
             self.flip_angle, self.flip_t = 0.0, self.t
@@ -452,10 +454,10 @@ class Copter(Vehicle):
         p = self.params.values
         return p["PILOT_SPEED_UP"] * CM, (p["PILOT_SPEED_DN"] or p["PILOT_SPEED_UP"]) * CM
 
-    def _pilot_climb(self) -> float:
-        """ALT_HOLD/LOITER/POSHOLD climb rate from the throttle stick, m/s."""
+    def _pilot_climb(self, up: float, dn: float) -> float:
+        """ALT_HOLD/LOITER/POSHOLD/CIRCLE climb rate from the throttle stick, m/s, within the pilot's limits
+        (``_pilot_speeds``, which the caller passes on to the altitude controller too)."""
         dz = self.params.values["THR_DZ"]
-        up, dn = self._pilot_speeds()
         v = self.rc_in(3) - 1500.0
         if abs(v) <= dz:
             return 0.0
@@ -507,13 +509,13 @@ class Copter(Vehicle):
             speed = self.params.values["LOIT_SPEED"] * CM
             fwd = -rc_stick(self.rc_in(2)) * speed
             right = rc_stick(self.rc_in(1)) * speed
-            cy, sy = math.cos(yaw), math.sin(yaw)
+            cy, sy = cos(yaw), sin(yaw)
             pc.shape_xy_vel(fwd * cy - right * sy, fwd * sy + right * cy, self.params.values["LOIT_BRK_ACCEL"] * CM * 2)
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
             yaw_rate = self._pilot_yaw_rate()
             flying = self._pilot_z(alt, climb)
             if mode == POSHOLD and self.fault["POSHOLD_ROLL_OSC"] and flying:
-                roll_t += math.radians(15.0) * math.sin(2.0 * math.pi * 0.8 * self.t)
+                roll_t += math.radians(15.0) * sin(2.0 * math.pi * 0.8 * self.t)
         elif mode == GUIDED:
             roll_t, pitch_t, yaw_rate, yaw_hold, throttle = self._run_guided(n, e, alt, vn, ve, climb, yaw,
                                                                                accel, accel_z)
@@ -530,7 +532,8 @@ class Copter(Vehicle):
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
         elif mode == CIRCLE:
             yaw_rate, yaw_hold = self._run_circle(n, e, yaw)
-            pc.shape_z_rate(self._pilot_climb(), accel_z, *self._pilot_speeds())
+            up, dn = self._pilot_speeds()
+            pc.shape_z_rate(self._pilot_climb(up, dn), accel_z, up, dn)
             roll_t, pitch_t = pc.lean_angles(n, e, vn, ve, yaw, flying)
         elif mode == FLIP:
             return self._run_flip(roll, pitch, yaw)
@@ -545,7 +548,7 @@ class Copter(Vehicle):
                 self.throttle_out = 0.0
                 return self.att.idle(g.spin_arm)
         if throttle is None:
-            tilt_cos = math.cos(roll) * math.cos(pitch)
+            tilt_cos = cos(roll) * cos(pitch)
             throttle = pc.throttle(alt, climb, self.acc_up, tilt_cos, True)
         self.throttle_out = throttle
         if self.deep.on:
@@ -555,10 +558,11 @@ class Copter(Vehicle):
 
     def _pilot_z(self, alt: float, climb: float) -> bool:
         """Pilot climb-rate control; returns whether the vehicle is (or is getting) airborne."""
-        rate = self._pilot_climb()
+        up, dn = self._pilot_speeds()
+        rate = self._pilot_climb(up, dn)
         if self.land_complete and rate <= 0.0:
             return False
-        self.pos.shape_z_rate(rate, self.params.values["PILOT_ACCEL_Z"] * CM, *self._pilot_speeds())
+        self.pos.shape_z_rate(rate, self.params.values["PILOT_ACCEL_Z"] * CM, up, dn)
         return True
 
     def _auto_yaw(self, yaw: float, travel_n: float, travel_e: float) -> tuple[float, bool]:
@@ -575,7 +579,7 @@ class Copter(Vehicle):
         if self.auto_yaw == "rate":
             return self.yaw_rate_cmd, True
         if self.auto_yaw == "travel" and math.hypot(travel_n, travel_e) > 2.0:
-            want = math.atan2(travel_e, travel_n)
+            want = atan2(travel_e, travel_n)
             err = wrap_pi(want - self.att.yaw_target)
             slew = math.radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
             return clamp(err * 2.0, -slew, slew), True
@@ -634,7 +638,7 @@ class Copter(Vehicle):
             pc.shape_z_to(self.rtl_alt, up, down, accel_z)
             if math.hypot(pc.tn, pc.te) < 0.05 and math.hypot(pc.tvn, pc.tve) < 0.05:
                 self.rtl_stage, self.rtl_stage_t = "loiter", self.t
-            want = math.atan2(-e, -n)
+            want = atan2(-e, -n)
             if math.hypot(n, e) > 2.0:
                 return clamp(wrap_pi(want - self.att.yaw_target) * 2.0, -1.0, 1.0)
         elif self.rtl_stage == "loiter":
@@ -661,27 +665,27 @@ class Copter(Vehicle):
     def _run_circle(self, n: float, e: float, yaw: float) -> tuple[float, bool]:
         p, pc = self.params.values, self.pos
         radius = p["CIRCLE_RADIUS"] * CM
-        rate_max = math.radians(p["CIRCLE_RATE"])
-        accel = p["WPNAV_ACCEL"] * CM
+        rate = self.circle_rate
         if radius > 0.0:
-            ang_accel = accel / radius
-            self.circle_rate += clamp(rate_max - self.circle_rate, -ang_accel * DT, ang_accel * DT)
+            ang_accel = p["WPNAV_ACCEL"] * CM / radius
+            rate += clamp(math.radians(p["CIRCLE_RATE"]) - rate, -ang_accel * DT, ang_accel * DT)
         else:
-            self.circle_rate = rate_max
-        self.circle_angle += self.circle_rate * DT
+            rate = math.radians(p["CIRCLE_RATE"])
+        angle = self.circle_angle + rate * DT
+        self.circle_rate, self.circle_angle = rate, angle
         cn, ce = self.circle_center
-        ca, sa = math.cos(self.circle_angle), math.sin(self.circle_angle)
-        v = self.circle_rate * radius
-        centripetal = self.circle_rate * v
+        ca, sa = cos(angle), sin(angle)
+        v = rate * radius
+        centripetal = rate * v
         pc.set_xy_target(cn + radius * ca, ce + radius * sa, -v * sa, v * ca, -centripetal * ca, -centripetal * sa)
         if radius <= 0.0:
-            return self.circle_rate, False
-        # face the centre: the nose turns with the vehicle around the circle
-        want = math.atan2(ce - e, cn - n)
-        rate = self.circle_rate * (3.0 if self.fault["CIRCLE_YAW_OVERSHOOT"] else 1.0)
-        if self.fault["CIRCLE_YAW_OVERSHOOT"]:
             return rate, False
-        self.att.yaw_target = self.att.yaw_target + clamp(wrap_pi(want - self.att.yaw_target), -0.5, 0.5) * 0.02
+        if self.fault["CIRCLE_YAW_OVERSHOOT"]:
+            return rate * 3.0, False
+        # face the centre: the nose turns with the vehicle around the circle
+        want = atan2(ce - e, cn - n)
+        att = self.att
+        att.yaw_target = att.yaw_target + clamp(wrap_pi(want - att.yaw_target), -0.5, 0.5) * 0.02
         return rate, True
 
     def _run_flip(self, roll: float, pitch: float, yaw: float) -> list[float]:
@@ -723,9 +727,9 @@ class Copter(Vehicle):
             return
         a = self.air
         fn, fe, fd = self.accel_ef
-        accel = math.sqrt(fn * fn + fe * fe + fd * fd)
-        lean = math.degrees(math.acos(clamp(math.cos(roll) * math.cos(pitch), -1.0, 1.0)))
-        speed = math.sqrt(a.vn * a.vn + a.ve * a.ve + a.vd * a.vd)
+        accel = sqrt(fn * fn + fe * fe + fd * fd)
+        lean = math.degrees(math.acos(clamp(cos(roll) * cos(pitch), -1.0, 1.0)))
+        speed = sqrt(a.vn * a.vn + a.ve * a.ve + a.vd * a.vd)
         if accel >= CRASH_ACCEL_MAX or lean <= CRASH_ANGLE_MIN_DEG or speed >= CRASH_SPEED_MAX:
             self.crash_timer = 0.0
             return
