@@ -51,7 +51,7 @@ declare -A PYTHON_MODULES=(
     [aitester:dqn_lstm]="aitester/agents/dqn_lstm.py | tests/test_agents.py::test_paper_hyperparameters_and_epsilon_schedule
         tests/test_agents.py::test_q_network_is_three_lstm_layers_of_ten_with_one_output_per_action
         tests/test_agents.py::test_dqn_feeds_the_lstm_the_last_k_observations tests/test_dqn_learning.py
-        tests/test_dqn_steps.py tests/test_dqn_archive.py
+        tests/test_dqn_steps.py tests/test_dqn_archive.py tests/test_dqn_hostile_archive.py tests/test_exploration.py
         tests/test_checkpoints.py::test_load_checkpoint_restores_every_part_of_the_training_state"
     [uav-commands:observer]="uav_commands/observer.py | tests/test_observer.py"
     [uav-commands:commands]="uav_commands/commands.py | tests/test_sampling.py tests/test_command_execute.py
