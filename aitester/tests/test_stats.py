@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
-from aitester.stats import (cliffs_delta, cliffs_magnitude, episode_diversities, moving_average, path_diversity,
-                            path_similarity, wilcoxon_signed_rank)
+from aitester.stats import (WilcoxonResult, a12_magnitude, cliffs_delta, cliffs_magnitude, episode_diversities,
+                            moving_average, path_diversity, path_similarity, vargha_delaney_a12, wilcoxon_signed_rank)
 
 
 def test_path_similarity_is_twice_the_shared_edges_over_both_lengths():
@@ -39,6 +39,9 @@ def test_path_diversity_extremes():
     assert path_diversity(disjoint) == 1.0
     assert math.isnan(path_diversity([[1]]))
     assert all(math.isnan(d) for d in episode_diversities([[1]]))
+    # two paths are enough for a diversity: 1 - PathSim of the pair (2*1/4)
+    assert path_diversity([["a", "b"], ["a", "c"]]) == pytest.approx(0.5)
+    assert episode_diversities([["a", "b"], ["a", "c"]]) == pytest.approx([0.5, 0.5])
 
 
 def test_wilcoxon_matches_the_exact_distribution_by_hand():
@@ -61,13 +64,41 @@ def test_wilcoxon_agrees_with_scipy_and_drops_zero_differences():
 
 
 def test_wilcoxon_of_identical_samples_is_p_one():
-    r = wilcoxon_signed_rank([0.5, 0.2], [0.5, 0.2])
-    assert (r.pvalue, r.n_nonzero) == (1.0, 0)
+    assert wilcoxon_signed_rank([0.5, 0.2], [0.5, 0.2]) == WilcoxonResult(statistic=0.0, pvalue=1.0, n_pairs=2,
+                                                                          n_nonzero=0)
 
 
-def test_wilcoxon_rejects_unpaired_samples():
+def test_wilcoxon_rejects_unpaired_empty_and_nan_samples_naming_itself():
     with pytest.raises(ValueError, match="equal lengths, got 2 and 3"):
         wilcoxon_signed_rank([1, 2], [1, 2, 3])
+    with pytest.raises(ValueError, match=r"^wilcoxon_signed_rank: no pairs$"):
+        wilcoxon_signed_rank([], [])
+    with pytest.raises(ValueError, match=r"^wilcoxon_signed_rank: the samples contain NaN$"):
+        wilcoxon_signed_rank([1.0, math.nan], [1.0, 2.0])
+
+
+@pytest.mark.parametrize("measure", [cliffs_delta, vargha_delaney_a12])
+def test_effect_sizes_refuse_an_empty_sample_naming_the_measure(measure):
+    for x, y in (([], [1.0, 2.0]), ([1.0], [])):
+        with pytest.raises(ValueError, match=rf"^{measure.__name__}: both samples need values, "
+                                             rf"got {len(x)} and {len(y)}$"):
+            measure(x, y)
+
+
+def test_a12_by_hand_ties_counted_half_and_against_brute_force():
+    # 1 < 2,2,4 (0); 2 = 2,2 (2 ties) < 4; 3 > 2,2 (2 wins) < 4: (2 + 0.5 * 2) / 9
+    assert vargha_delaney_a12([1, 2, 3], [2, 2, 4]) == pytest.approx(3 / 9)
+    rng = np.random.default_rng(7)
+    x, y = list(rng.integers(0, 5, 7)), list(rng.integers(0, 5, 4))
+    brute = sum((xi > yj) + 0.5 * (xi == yj) for xi in x for yj in y) / (len(x) * len(y))
+    assert vargha_delaney_a12(x, y) == pytest.approx(brute)
+
+
+@pytest.mark.parametrize("a12,label", [(0.5, "negligible"), (0.559, "negligible"), (0.441, "negligible"),
+                                       (0.44, "small"), (0.639, "small"), (0.64, "medium"), (0.36, "medium"),
+                                       (0.3, "medium"), (0.72, "large"), (0.0, "large")])
+def test_a12_magnitude_thresholds_of_vargha_and_delaney(a12, label):
+    assert a12_magnitude(a12) == label
 
 
 def test_cliffs_delta_by_hand_and_against_brute_force():
@@ -91,6 +122,8 @@ def test_cliffs_magnitude_thresholds_of_romano(delta, label):
 def test_moving_average_window_and_short_runs():
     assert moving_average([1, 2, 3, 4], 2) == (2, pytest.approx([1.5, 2.5, 3.5]))
     assert moving_average([1, 2, 3, 4], 350) == (4, pytest.approx([2.5]))
+    assert moving_average([1, 2, 3], 1) == (1, pytest.approx([1, 2, 3]))
+    assert moving_average([1.0] * 351)[0] == 350  # the paper's window by default
     assert moving_average([], 350) == (0, [])
     with pytest.raises(ValueError, match="window must be >= 1"):
         moving_average([1.0], 0)
