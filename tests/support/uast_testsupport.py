@@ -54,6 +54,23 @@ def start_flight(simulator, flight_class: type[Flight] = Flight, timeout: float 
     return flight_class(simulator, vehicle)
 
 
+def fly_then_reset(simulator, commands, observer, flight: Iterable[str], after_reset: Iterable[str],
+                   reset_seed: int = 6, window: float = 3.0) -> list[tuple]:
+    """Fly the events of ``flight``, reset ``simulator`` (``reset_seed``), fly ``after_reset``: per event its
+    outcome, message, times, mode, armed state, sample times and samples, and the reset's first sample, for
+    comparing two ways of flying the same events record by record."""
+    records = []
+    for event in (*flight, None, *after_reset):
+        if event is None:
+            simulator.reset(seed=reset_seed)
+            records.append(("reset", observer.sample()))
+            continue
+        r = commands.execute(event, observer=observer, window=window)
+        records.append((event, r.outcome, r.message, r.t_start, r.t_accepted, r.t_end, r.mode, r.armed,
+                        r.sample_times, r.samples))
+    return records
+
+
 def at_vehicle_time(vehicle, t: float, action: Callable[[], None]) -> threading.Thread:
     """Run ``action`` on a thread once ``vehicle``'s time reaches ``t`` s (e.g. in the middle of a window)."""
     def wait_then_act():

@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib.util
 
 import pytest
-from uast_testsupport import first_free_instance
+from uast_testsupport import first_free_instance, fly_then_reset
 
 from uav_commands import StateObserver, command_set, connect
 from uav_commands.link import CHECK_MESSAGES
@@ -75,15 +75,7 @@ def fly(**settings: bool) -> tuple[list[tuple], dict[str, list[tuple]], int, set
                     completion.done = checked
                     return completion
                 commands._verbs[event] = recording
-            records = []
-            for event in FLIGHT + (None,) + AFTER_RESET:
-                if event is None:
-                    simulator.reset(seed=6)
-                    records.append(("reset", observer.sample()))
-                    continue
-                r = commands.execute(event, observer=observer, window=3.0)
-                records.append((event, r.outcome, r.message, r.t_start, r.t_accepted, r.t_end, r.mode, r.armed,
-                                r.sample_times, r.samples))
+            records = fly_then_reset(simulator, commands, observer, FLIGHT, AFTER_RESET)
             return records, checks, received[0], unnamed, vehicle.grants
         finally:
             vehicle.close()

@@ -8,7 +8,7 @@ from __future__ import annotations
 import importlib.util
 
 import pytest
-from uast_testsupport import first_free_instance
+from uast_testsupport import first_free_instance, fly_then_reset
 
 from uav_commands import StateObserver, VehicleLost, command_set, connect
 from uav_commands.link import LOCKSTEP_GRANT_COMMAND
@@ -39,15 +39,8 @@ def fly(ack_every_grant: bool) -> tuple[list[tuple], int, int]:
             vehicle.ack_every_grant = ack_every_grant
             vehicle.add_message_listener("COMMAND_ACK", count)
             commands, observer = command_set(vehicle), StateObserver(vehicle, period=PERIOD)
-            grants, records = vehicle.grants, []
-            for event in FLIGHT + (None,) + AFTER_RESET:
-                if event is None:
-                    simulator.reset(seed=6)
-                    records.append(("reset", observer.sample()))
-                    continue
-                r = commands.execute(event, observer=observer, window=3.0)
-                records.append((event, r.outcome, r.message, r.t_start, r.t_accepted, r.t_end, r.mode, r.armed,
-                                r.sample_times, r.samples))
+            grants = vehicle.grants
+            records = fly_then_reset(simulator, commands, observer, FLIGHT, AFTER_RESET)
             vehicle.advance_to(vehicle.vehicle_time() + 0.1)  # advance_to's own grant
             return records, vehicle.grants - grants, grant_acks[0]
         finally:

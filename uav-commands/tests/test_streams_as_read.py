@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib.util
 
 import pytest
-from uast_testsupport import first_free_instance
+from uast_testsupport import first_free_instance, fly_then_reset
 
 from uav_commands import StateObserver, command_set, connect
 from uav_commands.link import ARMABLE_MESSAGES, CHECK_MESSAGES, SAMPLE_ONLY_MESSAGES
@@ -61,15 +61,7 @@ def fly(streams_as_read: bool) -> tuple[list[tuple], StampedObserver, int, int, 
             for name in SAMPLE_ONLY_MESSAGES + ARMABLE_MESSAGES + CHECK_MESSAGES:
                 vehicle.add_message_listener(name, count)
             commands, observer = command_set(vehicle), StampedObserver(vehicle, period=PERIOD)
-            records = []
-            for event in FLIGHT + (None,) + AFTER_RESET:
-                if event is None:
-                    simulator.reset(seed=6)
-                    records.append(("reset", observer.sample()))
-                    continue
-                r = commands.execute(event, observer=observer, window=3.0)
-                records.append((event, r.outcome, r.message, r.t_start, r.t_accepted, r.t_end, r.mode, r.armed,
-                                r.sample_times, r.samples))
+            records = fly_then_reset(simulator, commands, observer, FLIGHT, AFTER_RESET)
             after = []
             for _ in range(5):
                 vehicle.advance_to(vehicle.vehicle_time() + 0.1)
