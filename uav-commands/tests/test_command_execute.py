@@ -136,6 +136,7 @@ def test_the_result_names_its_event_and_the_vehicle_s_armed_and_failsafe_state_a
 
 
 def test_speed_events_step_from_the_last_accepted_target(flight):
+    flight.commands.set_mode("Probe", "GUIDED")  # ArduCopter takes DO_CHANGE_SPEED in AUTO, GUIDED and RTL only
     messages = [flight.execute(event, window=0.5).message
                 for event in ("IncreaseGroundspeed", "IncreaseGroundspeed", "DecreaseAirspeed")]
     # WPNAV_SPEED (10 m/s) before any, then 2 m/s from the last target while the vehicle has not rebooted

@@ -22,8 +22,10 @@ def test_a_reset_forgets_the_speed_target_the_previous_episode_set():
         try:
             commands, observer = command_set(vehicle), StateObserver(vehicle, period=0.5)
             default = vehicle.parameters["WPNAV_SPEED"] / 100.0
+            commands.set_mode("Probe", "GUIDED")  # ArduCopter takes DO_CHANGE_SPEED in AUTO, GUIDED and RTL only
             flown = [commands.execute("IncreaseGroundspeed", observer=observer, window=0.5) for _ in range(2)]
             simulator.reset(seed=3)
+            commands.set_mode("Probe", "GUIDED")
             flown.append(commands.execute("IncreaseGroundspeed", observer=observer, window=0.5))
         finally:
             vehicle.close()

@@ -84,3 +84,19 @@ def test_AltHoldEnteredInAThrottleClimbBrakesItAndDoesNotFlyBackDown(gcs):
     assert fastest_down < 1.0, f"flew back down at {fastest_down:.2f} m/s after its peak"
     assert held[peak].relative_alt / 1000 - final < 0.5, (held[peak].relative_alt / 1000, final)
     assert abs(held[-1].vz) < 30, f"still moving {held[-1].vz / 100:.2f} m/s vertically 8 s after the entry"
+
+
+def test_DoChangeSpeedIsTakenInAutoGuidedAndRtlOnly(gcs):
+    """GCS_MAVLINK_Copter::handle_MAV_CMD_DO_CHANGE_SPEED asks the mode (Mode::set_speed_xy, _up, _down): only
+    AUTO, GUIDED and RTL override it; every other mode FAILs the command and keeps its speeds."""
+    g = gcs()
+    g.takeoff(10.0, settle=12.0)
+    for mode in ("ALT_HOLD", "LOITER", "POSHOLD", "STABILIZE"):
+        g.rc_throttle_mid()
+        assert g.set_mode(mode) == mavlink.MAV_RESULT_ACCEPTED
+        for speed_type in (0, 1, 2, 3):
+            assert g.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, speed_type, 4.0, -1) == mavlink.MAV_RESULT_FAILED, \
+                (mode, speed_type)
+    for mode in ("GUIDED", "RTL"):
+        assert g.set_mode(mode) == mavlink.MAV_RESULT_ACCEPTED
+        assert g.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, 4.0, -1) == mavlink.MAV_RESULT_ACCEPTED, mode

@@ -100,9 +100,14 @@ class CommandSet:
         self.vehicle = vehicle
         self._speed_target: float | None = None
         """m/s of the last speed event the vehicle accepted since it last booted."""
+        self._held: Callable[[], None] | None = None
+        """The setpoint the vehicle was last told to hold in its current mode (the ``refresh`` of the last verb
+        that set one): a verb that keeps the mode (the speed events), and a verb the vehicle refuses, keep re-sending
+        it, as a pilot keeps the sticks where they were, so that it does not lapse after 3 s mid-window (a copter
+        in ALT_HOLD whose throttle override lapses descends at PILOT_SPEED_DN). A mode change drops it."""
         self._boot = vehicle.reboots
-        """The vehicle's boot :attr:`_speed_target` belongs to: a reboot (a new episode) forgets the target, as
-        the vehicle does, so that an episode flies the same whatever episodes came before it."""
+        """The vehicle's boot :attr:`_speed_target` and :attr:`_held` belong to: a reboot (a new episode) forgets
+        them, as the vehicle does, so that an episode flies the same whatever episodes came before it."""
         self._verbs: dict[str, Callable[[], Completion]] = {}
         for cls in reversed(type(self).__mro__):
             for attr, value in vars(cls).items():
@@ -147,7 +152,7 @@ class CommandSet:
         self.command(verb, {"speed_type": speed_type, "speed": speed}, mavlink.MAV_CMD_DO_CHANGE_SPEED,
                      speed_type, speed, -1)
         self._speed_target = speed
-        return Completion(f"speed target {speed:.1f} m/s accepted", lambda: True, 1.0, reads=())
+        return Completion(f"speed target {speed:.1f} m/s accepted", lambda: True, 1.0, self._held, reads=())
 
     def _next_speed(self, verb: str, step: float) -> float:
         """The speed target ``step`` m/s from the current one, within the vehicle's limits; may first put the
@@ -168,7 +173,7 @@ class CommandSet:
         v = self.vehicle
         t_start = v.vehicle_time()
         if v.reboots != self._boot:
-            self._boot, self._speed_target = v.reboots, None
+            self._boot, self._speed_target, self._held = v.reboots, None, None
         statustexts_seen = v.statustext_count
         samples: list[dict[str, float]] = []
         times: list[float] = []
@@ -176,9 +181,12 @@ class CommandSet:
         message = ""
         try:
             completion = self._verbs[event]()
+            self._held = completion.refresh
         except ActionError as e:
             log.info("%s refused: %s", event, e)
             message = f"{e.result}: {e.statustext}" if e.statustext else e.result
+        # a refused verb leaves the vehicle holding what it held (unless it changed the mode before the refusal)
+        refresh = completion.refresh if completion is not None else self._held
         # A verb may block (Arm waits for the vehicle to become armable): the samples start once it returned,
         # so that none shows the state before the event acted, and none repeats an instant it blocked through.
         t_accepted = v.vehicle_time()
@@ -214,7 +222,6 @@ class CommandSet:
                 checks = [min(now + WAIT_STEP, next_sample)]
                 while checks[-1] < next_sample - 1e-6:
                     checks.append(min(checks[-1] + WAIT_STEP, next_sample))
-                refresh = completion.refresh if completion is not None else None
                 checked = completion is not None and not done
                 # up to the window's last sample only the samples read what the check does not (if anything)
                 last = max(taken + 1, math.ceil((window - 1e-6) / observer.period))
@@ -406,6 +413,7 @@ class CommandSet:
             return
         self.command(verb, {"mode": mode}, mavlink.MAV_CMD_DO_SET_MODE,
                      mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, self.vehicle.mode_number(mode))
+        self._held = None  # what the old mode held means nothing in the new one
 
     def arm_motors(self, verb: str, arm: bool, force: bool = False) -> None:
         self.command(verb, {"arm": arm, "force": force}, mavlink.MAV_CMD_COMPONENT_ARM_DISARM,

@@ -47,6 +47,7 @@ MODE_NAMES = {STABILIZE: "STABILIZE", ALT_HOLD: "ALT_HOLD", AUTO: "AUTO", GUIDED
 REQUIRES_GPS = {AUTO, GUIDED, LOITER, RTL, CIRCLE, DRIFT, POSHOLD, BRAKE}
 GUIDED_FLAG_MODES = {AUTO, RTL, LOITER, GUIDED, CIRCLE, POSHOLD, BRAKE}  # HEARTBEAT MAV_MODE_FLAG_GUIDED_ENABLED
 MANUAL_THROTTLE = {STABILIZE, DRIFT}
+SPEED_CHANGE_MODES = {AUTO, GUIDED, RTL}  # the modes that take DO_CHANGE_SPEED (Mode::set_speed_xy overridden)
 ARMABLE = {STABILIZE, ALT_HOLD, GUIDED, LOITER, DRIFT, POSHOLD}
 ALLOWS_FLIP = {STABILIZE, ALT_HOLD}
 SENSORS = COMMON_SENSORS | S.MAV_SYS_STATUS_SENSOR_LASER_POSITION  # the rangefinder
@@ -283,7 +284,9 @@ class Copter(Vehicle):
         return True
 
     def change_speed(self, speed_type: int, speed: float) -> bool:
-        if speed <= 0:
+        # GCS_MAVLINK_Copter::handle_MAV_CMD_DO_CHANGE_SPEED: only the modes that override Mode::set_speed_xy/
+        # up/down (AUTO, GUIDED, RTL) take it; any other mode FAILs it and keeps its speeds
+        if speed <= 0 or self.mode not in SPEED_CHANGE_MODES:
             return False
         if speed_type in (0, 1):
             self.wp_speed = speed
