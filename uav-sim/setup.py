@@ -1,5 +1,5 @@
 """Compiles the simulator's hot path with Cython (the modules of uav_sim.compiled.COMPILED: the copter's loop,
-physics and controllers, the world's wind and battery, the maths). Each module stays plain Python, its .py the one
+physics and controllers, the vehicles' common base, the world's wind and battery, the maths). Each module stays plain Python, its .py the one
 source; the .pxd beside it types its state and locals, so that the compiled step does the same IEEE operations in
 the same order as the interpreted one: the same floats, bit for bit (uav-sim/tests/test_compiled_step.py)."""
 import sys

@@ -15,8 +15,8 @@ import sys
 import types
 from pathlib import Path
 
-COMPILED = ("uav_sim.maths", "uav_sim.world", "uav_sim.vehicles.copter.physics", "uav_sim.vehicles.copter.control",
-            "uav_sim.vehicles.copter.vehicle")
+COMPILED = ("uav_sim.maths", "uav_sim.world", "uav_sim.vehicles.base", "uav_sim.vehicles.copter.physics",
+            "uav_sim.vehicles.copter.control", "uav_sim.vehicles.copter.vehicle")
 SOURCE_ROOT = Path(__file__).resolve().parent.parent
 """The directory that holds the uav_sim package (src/)."""
 
@@ -66,11 +66,13 @@ DERIVED = {"_euler"}
 
 
 def fields(obj) -> dict:
-    """An object's state: its instance dict, or (compiled classes, slots) its typed attributes."""
-    if hasattr(obj, "__dict__"):
-        return vars(obj)
-    return {k: getattr(obj, k) for k, d in vars(type(obj)).items()
-            if isinstance(d, (types.MemberDescriptorType, types.GetSetDescriptorType)) and not k.startswith("__")}
+    """An object's state: its instance dict and (compiled classes) its C fields, the attribute descriptors of its
+    class and of the classes it derives from. Cython makes a property a descriptor too, with its docstring:
+    every property of a compiled class has one, and a descriptor that has none is a field."""
+    typed = {k: getattr(obj, k) for cls in type(obj).__mro__ for k, d in vars(cls).items()
+             if isinstance(d, (types.MemberDescriptorType, types.GetSetDescriptorType)) and not k.startswith("__")
+             and d.__doc__ is None}
+    return {**typed, **getattr(obj, "__dict__", {})}
 
 
 def state(vehicle) -> bytes:

@@ -53,7 +53,6 @@ class Vehicle:
     GPS_FIX_AFTER = 1.0  # s of vehicle time before the GPS reports a 3D fix
     POSITION_READY_AFTER = 4.0  # s before the EKF has an absolute position
     glitch_n = 0.0  # m, north error of the position estimate (the copter's GPS_GLITCH fault)
-    gcs_seen_t: float | None = None  # vehicle s of the last HEARTBEAT from the ground station
     battery_monitored = True  # the vehicle reports its battery (SYS_STATUS, BATTERY_STATUS)
 
     @staticmethod
@@ -80,7 +79,7 @@ class Vehicle:
         self.rc_override_t = [0.0] * RC_CHANNELS
         self.wind_vec = (0.0, 0.0, 0.0)
         self.home_sent = False
-        self.gcs_seen_t = None
+        self.gcs_seen_t = None  # vehicle s of the last HEARTBEAT from the ground station
 
     def say(self, severity: int, text: str) -> None:
         self.texts.append((severity, text))
@@ -125,10 +124,12 @@ class Vehicle:
 
     @property
     def gps_fix(self) -> bool:
+        """The GPS reports a 3D fix (GPS_FIX_AFTER s after boot)."""
         return self.t >= self.GPS_FIX_AFTER
 
     @property
     def position_ok(self) -> bool:
+        """The EKF has an absolute position (POSITION_READY_AFTER s after boot)."""
         return self.t >= self.POSITION_READY_AFTER
 
     def lat_lon(self, n: float, e: float) -> tuple[float, float]:

@@ -27,7 +27,7 @@ cdef class AttitudeController:
     @cython.locals(lim=double, e_roll=double, e_pitch=double, e_yaw=double, p_t=double, q_t=double, r_t=double, cr=double, sr=double, cp=double, g=Gains)
     cpdef tuple rates_from_angles(self, double roll_t, double pitch_t, double yaw_rate_ff, bint yaw_hold,
                                   double roll, double pitch, double yaw)
-    @cython.locals(roll_in=double, pitch_in=double, yaw_in=double, yaw_lim=double, hi=double, lo=double, shift=double, span=double, g=Gains, out=list, mix=tuple, i=int)
+    @cython.locals(roll_in=double, pitch_in=double, yaw_in=double, yaw_lim=double, hi=double, lo=double, shift=double, span=double, g=Gains, out=list, m0=double, m1=double, m2=double, m3=double, m=double, i=int)
     cpdef list mix(self, double throttle, double p_t, double q_t, double r_t, double p, double q, double r,
                    bint integrate)
     @cython.locals(out=list, i=int)

@@ -115,11 +115,11 @@ class AttitudeController:
         # roll and pitch have priority: keep yaw inside the headroom, then shift throttle to fit
         yaw_lim = max(g.yaw_headroom, 0.5 - abs(roll_in) * 0.5 - abs(pitch_in) * 0.5)
         yaw_in = clamp(yaw_in, -yaw_lim, yaw_lim)
-        mix = (throttle - 0.5 * roll_in + 0.5 * pitch_in + 0.5 * yaw_in,   # front right, CCW
-               throttle + 0.5 * roll_in - 0.5 * pitch_in + 0.5 * yaw_in,   # back left, CCW
-               throttle + 0.5 * roll_in + 0.5 * pitch_in - 0.5 * yaw_in,   # front left, CW
-               throttle - 0.5 * roll_in - 0.5 * pitch_in - 0.5 * yaw_in)   # back right, CW
-        hi, lo = max(mix), min(mix)
+        m0 = throttle - 0.5 * roll_in + 0.5 * pitch_in + 0.5 * yaw_in  # front right, CCW
+        m1 = throttle + 0.5 * roll_in - 0.5 * pitch_in + 0.5 * yaw_in  # back left, CCW
+        m2 = throttle + 0.5 * roll_in + 0.5 * pitch_in - 0.5 * yaw_in  # front left, CW
+        m3 = throttle - 0.5 * roll_in - 0.5 * pitch_in - 0.5 * yaw_in  # back right, CW
+        hi, lo = max(m0, m1, m2, m3), min(m0, m1, m2, m3)
         shift = 0.0
         if hi > 1.0:
             shift = 1.0 - hi
@@ -127,8 +127,8 @@ class AttitudeController:
             shift = -lo
         span = g.spin_max - g.spin_min
         out = self.motor_cmd
-        for i in range(4):
-            out[i] = g.spin_min + span * clamp(mix[i] + shift, 0.0, 1.0)
+        for i, m in enumerate((m0, m1, m2, m3)):
+            out[i] = g.spin_min + span * clamp(m + shift, 0.0, 1.0)
         return out
 
     def idle(self, spin: float) -> list[float]:

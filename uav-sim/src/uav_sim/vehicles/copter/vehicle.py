@@ -5,7 +5,7 @@ current vehicle time and return ArduPilot's answer; STATUSTEXT lines go to ``sel
 """
 from __future__ import annotations
 
-import math
+from math import acos, degrees, hypot, pi, radians
 
 # compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
 from cython.cimports.libc.math import atan2, cos, sin, sqrt
@@ -32,10 +32,10 @@ CRASH_SPEED_MAX = 10.0  # m/s, CRASH_CHECK_SPEED_MAX: a vehicle moving faster is
 CRASH_ACCEL_MAX = 3.0  # m/s/s, CRASH_CHECK_ACCEL_MAX: a vehicle accelerating harder is not crashed
 CRASH_SECONDS = 2.0  # CRASH_CHECK_TRIGGER_SEC
 LAND_ACCEL_LPF_HZ = 1.0  # LAND_DETECTOR_ACCEL_LPF_CUTOFF, of the earth-frame acceleration the crash check reads
-LAND_ACCEL_ALPHA = DT / (DT + 1.0 / (2.0 * math.pi * LAND_ACCEL_LPF_HZ))  # ArduPilot's LowPassFilter
-FLIP_RATE = math.radians(400.0)  # FLIP_ROTATION_RATE
+LAND_ACCEL_ALPHA = DT / (DT + 1.0 / (2.0 * pi * LAND_ACCEL_LPF_HZ))  # ArduPilot's LowPassFilter
+FLIP_RATE = radians(400.0)  # FLIP_ROTATION_RATE
 FLIP_TIMEOUT = 2.5  # s
-YAW_ACCEL = math.radians(90.0)  # rad/s/s, heading acceleration of autonomous yaw
+YAW_ACCEL = radians(90.0)  # rad/s/s, heading acceleration of autonomous yaw
 YAW_SLEW_DEFAULT_DEGS = 60.0  # deg/s of CONDITION_YAW without a rate
 
 MODE_NUMBERS = dict(mavlink.enums["COPTER_MODE"].items())
@@ -79,8 +79,8 @@ class Copter(Vehicle):
     def reboot(self) -> None:
         """Vehicle back at home, disarmed, time zero, RNG from SIM_SEED (parameters kept)."""
         self._reboot_world()
-        self.air.reset(math.radians(self.home.heading))
-        self.att.reset(math.radians(self.home.heading))
+        self.air.reset(radians(self.home.heading))
+        self.att.reset(radians(self.home.heading))
         self.battery.reset(self.params.values["SIM_BATT_CAP_AH"], self.params.values["SIM_BATT_VOLTAGE"])
         self.armed = False
         self.mode = STABILIZE
@@ -268,19 +268,19 @@ class Copter(Vehicle):
         yaw = self.att.yaw_target
         if relative:
             sign = -1.0 if direction < 0 else 1.0
-            target = yaw + sign * math.radians(angle_deg)
+            target = yaw + sign * radians(angle_deg)
         else:
-            target = math.radians(angle_deg)
+            target = radians(angle_deg)
             if direction != 0:
                 delta = wrap_pi(target - yaw)
                 if direction > 0 and delta < 0:
-                    delta += 2 * math.pi
+                    delta += 2 * pi
                 if direction < 0 and delta > 0:
-                    delta -= 2 * math.pi
+                    delta -= 2 * pi
                 target = yaw + delta
         self.auto_yaw = "fixed"
         self.yaw_fixed = target if relative or direction != 0 else yaw + wrap_pi(target - yaw)
-        self.yaw_slew = math.radians(rate_degs if rate_degs > 0 else YAW_SLEW_DEFAULT_DEGS)
+        self.yaw_slew = radians(rate_degs if rate_degs > 0 else YAW_SLEW_DEFAULT_DEGS)
         return True
 
     def change_speed(self, speed_type: int, speed: float) -> bool:
@@ -341,6 +341,7 @@ class Copter(Vehicle):
 
     @property
     def battery_monitored(self) -> bool:
+        """BATT_MONITOR is not 0: the copter reports its battery."""
         return self.params.values["BATT_MONITOR"] != 0
 
     @property
@@ -356,7 +357,7 @@ class Copter(Vehicle):
     def _set_yaw_mode(self, yaw: float | None, yaw_rate: float | None, travel: bool) -> None:
         if yaw is not None:
             self.auto_yaw, self.yaw_fixed = "fixed", self.att.yaw_target + wrap_pi(yaw - self.att.yaw_target)
-            self.yaw_slew = math.radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
+            self.yaw_slew = radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
         elif yaw_rate is not None:
             self.auto_yaw, self.yaw_rate_cmd = "rate", yaw_rate
         elif travel:
@@ -415,9 +416,9 @@ class Copter(Vehicle):
             motors = self.att.idle(0.0)
             self.throttle_out = 0.0
         p = self.params.values
-        self.wind_vec = self.wind.update(self.t, p["SIM_WIND_SPD"], p["SIM_WIND_DIR"], p["SIM_WIND_TURB"],
-                                         self.fault["GUST"])
-        a.step(motors, *self.wind_vec)
+        self.wind_vec = wind_n, wind_e, wind_d = self.wind.update(self.t, p["SIM_WIND_SPD"], p["SIM_WIND_DIR"],
+                                                                  p["SIM_WIND_TURB"], self.fault["GUST"])
+        a.step(motors, wind_n, wind_e, wind_d)
         world_fd = a.r20 * a.fx + a.r21 * a.fy + a.r22 * a.fz
         self.acc_up = -(world_fd + GRAVITY)
         fn, fe, fd = self.accel_ef
@@ -467,7 +468,7 @@ class Copter(Vehicle):
         return up * clamp((v - dz) / (500.0 - dz), 0.0, 1.0) if v > 0 else -dn * clamp((-v - dz) / (500.0 - dz), 0.0, 1.0)
 
     def _pilot_yaw_rate(self) -> float:
-        return rc_stick(self.rc_in(4)) * math.radians(self.params.values["PILOT_Y_RATE"])
+        return rc_stick(self.rc_in(4)) * radians(self.params.values["PILOT_Y_RATE"])
 
     def _manual_throttle(self) -> float:
         t = self._throttle_stick()
@@ -518,7 +519,7 @@ class Copter(Vehicle):
             yaw_rate = self._pilot_yaw_rate()
             flying = self._pilot_z(alt, climb)
             if mode == POSHOLD and self.fault["POSHOLD_ROLL_OSC"] and flying:
-                roll_t += math.radians(15.0) * sin(2.0 * math.pi * 0.8 * self.t)
+                roll_t += radians(15.0) * sin(2.0 * pi * 0.8 * self.t)
         elif mode == GUIDED:
             roll_t, pitch_t, yaw_rate, yaw_hold, throttle = self._run_guided(n, e, alt, vn, ve, climb, yaw,
                                                                                accel, accel_z)
@@ -581,10 +582,10 @@ class Copter(Vehicle):
             return rate, True
         if self.auto_yaw == "rate":
             return self.yaw_rate_cmd, True
-        if self.auto_yaw == "travel" and math.hypot(travel_n, travel_e) > 2.0:
+        if self.auto_yaw == "travel" and hypot(travel_n, travel_e) > 2.0:
             want = atan2(travel_e, travel_n)
             err = wrap_pi(want - self.att.yaw_target)
-            slew = math.radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
+            slew = radians(self.params.values["ATC_SLEW_YAW"] * 0.01)
             return clamp(err * 2.0, -slew, slew), True
         return 0.0, True
 
@@ -639,10 +640,10 @@ class Copter(Vehicle):
         elif self.rtl_stage == "return":
             pc.shape_xy_to(0.0, 0.0, speed, accel)
             pc.shape_z_to(self.rtl_alt, up, down, accel_z)
-            if math.hypot(pc.tn, pc.te) < 0.05 and math.hypot(pc.tvn, pc.tve) < 0.05:
+            if hypot(pc.tn, pc.te) < 0.05 and hypot(pc.tvn, pc.tve) < 0.05:
                 self.rtl_stage, self.rtl_stage_t = "loiter", self.t
             want = atan2(-e, -n)
-            if math.hypot(n, e) > 2.0:
+            if hypot(n, e) > 2.0:
                 return clamp(wrap_pi(want - self.att.yaw_target) * 2.0, -1.0, 1.0)
         elif self.rtl_stage == "loiter":
             pc.shape_xy_to(0.0, 0.0, speed, accel)
@@ -668,12 +669,13 @@ class Copter(Vehicle):
     def _run_circle(self, n: float, e: float, yaw: float) -> tuple[float, bool]:
         p, pc = self.params.values, self.pos
         radius = p["CIRCLE_RADIUS"] * CM
+        want = radians(p["CIRCLE_RATE"])
         rate = self.circle_rate
         if radius > 0.0:
             ang_accel = p["WPNAV_ACCEL"] * CM / radius
-            rate += clamp(math.radians(p["CIRCLE_RATE"]) - rate, -ang_accel * DT, ang_accel * DT)
+            rate += clamp(want - rate, -ang_accel * DT, ang_accel * DT)
         else:
-            rate = math.radians(p["CIRCLE_RATE"])
+            rate = want
         angle = self.circle_angle + rate * DT
         self.circle_rate, self.circle_angle = rate, angle
         cn, ce = self.circle_center
@@ -694,12 +696,12 @@ class Copter(Vehicle):
     def _run_flip(self, roll: float, pitch: float, yaw: float) -> list[float]:
         a, g = self.air, self.gains
         self.flip_angle += a.p * DT
-        if self.flip_angle >= 2 * math.pi - math.radians(45.0) or self.t - self.flip_t > FLIP_TIMEOUT:
+        if self.flip_angle >= 2 * pi - radians(45.0) or self.t - self.flip_t > FLIP_TIMEOUT:
             prev = self.flip_prev
             self.mode = prev
             self._enter_mode()
             return self.att.idle(g.spin_min + (g.spin_max - g.spin_min) * g.hover)
-        throttle = g.hover * 1.2 if self.flip_angle < math.radians(45.0) else g.hover * 0.6
+        throttle = g.hover * 1.2 if self.flip_angle < radians(45.0) else g.hover * 0.6
         self.throttle_out = throttle
         self.att.yaw_target = yaw
         return self.att.mix(throttle, FLIP_RATE, 0.0, 0.0, a.p, a.q, a.r, False)
@@ -724,14 +726,14 @@ class Copter(Vehicle):
             self.crash_timer = 0.0
             return
         # each condition alone clears the count, so the one that usually holds (no attitude error) goes first
-        err = math.degrees(self.att.angle_error)
+        err = degrees(self.att.angle_error)
         if err <= CRASH_ANGLE_DEG:
             self.crash_timer = 0.0
             return
         a = self.air
         fn, fe, fd = self.accel_ef
         accel = sqrt(fn * fn + fe * fe + fd * fd)
-        lean = math.degrees(math.acos(clamp(cos(roll) * cos(pitch), -1.0, 1.0)))
+        lean = degrees(acos(clamp(cos(roll) * cos(pitch), -1.0, 1.0)))
         speed = sqrt(a.vn * a.vn + a.ve * a.ve + a.vd * a.vd)
         if accel >= CRASH_ACCEL_MAX or lean <= CRASH_ANGLE_MIN_DEG or speed >= CRASH_SPEED_MAX:
             self.crash_timer = 0.0
