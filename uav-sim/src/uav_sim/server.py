@@ -5,12 +5,15 @@ so that the same seed and the same command sequence give the same flight in lock
 """
 from __future__ import annotations
 
+import array
+import fcntl
 import logging
 import math
 import random
 import selectors
 import socket
 import struct
+import termios
 import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -31,6 +34,12 @@ FREE_RUN_CHUNK = 10  # physics steps between socket polls when running as fast a
 # grant waits for its end anyway, so a short grant runs in one go and its telemetry leaves in one send
 GRANT_CHUNK = 200
 MAX_BACKLOG = 4 * 1024 * 1024  # bytes queued for a client that does not read, before it is dropped
+CLIENT_BEHIND = 1024
+"""Bytes a TCP client may leave unread (sent, not acknowledged by its side) before a simulator running as fast as it
+can waits for it: ArduPilot SITL's own bound (SITL_State::wait_clock, the same test of its TCP out-queue). Without
+it the vehicle ran hundreds of vehicle seconds ahead of a client that decodes more slowly (the kernel's send queue
+grows to megabytes), which then acts on, and waits for, a past the vehicle left long ago."""
+CLIENT_WAIT = 0.0005  # wall s between looks at a client that is behind (ArduPilot SITL sleeps 1 ms)
 RTF_LOG_PERIOD = 10.0  # wall seconds between real-time-factor log lines
 MAV_CMD_USER_1 = 31010
 GRANT_ACKS_REFUSALS_ONLY = 1
@@ -83,6 +92,7 @@ class Link:
         self.mavlink1 = False
         self.seen_v2 = False
         self.out = bytearray()
+        self._queued = array.array("i", [0])  # SIOCOUTQ's answer (unread)
         self.intervals: dict[str, float] = {}  # message name -> s, from REQUEST_DATA_STREAM/SET_MESSAGE_INTERVAL
         self.next_due: dict[str, float] = {}
         self.next_any = math.inf
@@ -121,6 +131,14 @@ class Link:
         if self.closed or msg is None:  # None: a message this vehicle does not have (no rangefinder)
             return
         self.out += msg.pack(self.mav, force_mavlink1=self.mavlink1)
+
+    def unread(self) -> int:
+        """Bytes sent to this TCP client that it has not acknowledged: what waits here and what the kernel holds
+        unacknowledged (SIOCOUTQ, the ioctl ArduPilot SITL reads). 0 for a UDP peer, which has no flow control."""
+        if self.udp_peer is not None or self.closed:
+            return 0
+        fcntl.ioctl(self.sock.fileno(), termios.TIOCOUTQ, self._queued, True)
+        return len(self.out) + self._queued[0]
 
     def flush(self) -> None:
         if not self.out or self.closed:
@@ -329,8 +347,13 @@ class Simulator:
             if steps <= 0:
                 self.poll((c.t + DT - target) / speedup)
                 return
+        elif self.grant_until is None:
+            if any(link.unread() >= CLIENT_BEHIND for link in self.links):
+                self.poll(CLIENT_WAIT)  # as fast as it can is as fast as its clients read
+                return
+            steps = FREE_RUN_CHUNK
         else:
-            steps = FREE_RUN_CHUNK if self.grant_until is None else GRANT_CHUNK
+            steps = GRANT_CHUNK
         if self.grant_until is not None:
             steps = min(steps, max(0, round((self.grant_until - c.t) / DT)))
             if self.grant_mark is not None:
@@ -338,11 +361,13 @@ class Simulator:
         due = self._next_due()
         for _ in range(steps):
             c.step()
-            # _after_step's own tests, inlined: most steps send nothing, and calling it to find that out cost
-            # about a tenth of a free-running step's CPU
-            if c.texts or not c.home_sent or c.t + DT / 2 >= due:
-                self._after_step()
-                due = self._next_due()
+            # what falls due within half a step of now is due now: sums of intervals drift from steps * DT by a
+            # few ulps, which would otherwise send a message one step after the paused time a client samples at
+            due_by = c.t + DT / 2
+            # most steps send nothing: tested here, as calling _after_step to find that out cost about a tenth of
+            # a free-running step's CPU
+            if due_by >= due or c.texts:
+                due = self._after_step(due_by)
         self.paused_heartbeat = c.heartbeat()
         if self.grant_until is not None and c.t >= self.grant_until - DT / 2:
             self._end_grant()
@@ -383,12 +408,11 @@ class Simulator:
             log.info("realtime factor %.1f (vehicle time %.1f s)", self.realtime_factor, self.vehicle.t)
             self.rtf_wall, self.rtf_t = now, self.vehicle.t
 
-    def _after_step(self) -> None:
+    def _after_step(self, due_by: float) -> float:
+        """Send what the step queued (the vehicle's texts) and what falls due by vehicle time ``due_by``; return
+        when something next falls due (``_next_due``)."""
         c = self.vehicle
         t = c.t
-        # what falls due within half a step of now is due now: sums of intervals drift from steps * DT by a
-        # few ulps, which would otherwise send a message one step after the paused time a client samples at
-        due_by = t + DT / 2
         if c.texts:
             for severity, text in c.texts:
                 self.broadcast(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))
@@ -406,10 +430,13 @@ class Simulator:
         for link in self.links:
             if due_by >= link.next_any:
                 self._emit_streams(link, t, due_by)
+        return self._next_due()
 
     def _next_due(self) -> float:
-        """The vehicle time of the next HEARTBEAT or stream message due (``_after_step`` sends what falls due
-        within half a step of it)."""
+        """The vehicle time from which ``_after_step`` has something to send but the texts a step may queue: the
+        next HEARTBEAT or stream message, or at once while home is not sent (it is once the position is)."""
+        if not self.vehicle.home_sent:
+            return -math.inf
         due = self.next_heartbeat
         for link in self.links:
             if link.next_any < due:
