@@ -3,9 +3,9 @@ compiled and current, running them interpreted instead, and a digest of a copter
 
 Each compiled module is plain Python: its .py is the one source, run interpreted where no build exists, and the
 .pxd beside it only types its state and locals for the compiled build. The compiled step does the same IEEE
-operations in the same order and calls the same mathematics: the C library's sqrt, sin, cos, atan, atan2 and asin
-(``from cython.cimports.libc.math import ...``, which is CPython's ``math`` module when interpreted, whose
-functions call those same ones) and ``math.hypot`` itself (CPython's own algorithm, not the C library's). Both give
+operations in the same order and calls the same mathematics: the C library's sqrt, sin, cos, atan, atan2 and asin,
+and its M_PI (``from cython.cimports.libc.math import ...``, which is CPython's ``math`` module when interpreted,
+whose functions call those same ones and whose ``pi`` is that same double) and ``math.hypot`` itself (CPython's own algorithm, not the C library's). Both give
 the same floats, bit for bit: uav-sim/tests/test_compiled_step.py flies every mode both ways.
 """
 from __future__ import annotations

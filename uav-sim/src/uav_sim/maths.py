@@ -1,14 +1,13 @@
 """Small numeric helpers of the controllers of every vehicle (ArduPilot's names where it has them)."""
 from __future__ import annotations
 
-import math
-
-# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
-from cython.cimports.libc.math import cos, sin, sqrt
+# compiled: the C library's functions (and M_PI, which is math.pi), called as CPython's math module calls them;
+# interpreted: that module's
+from cython.cimports.libc.math import cos, pi, sin, sqrt
 
 
 def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    return (a + pi) % (2.0 * pi) - pi
 
 
 def clamp(v: float, lo: float, hi: float) -> float:

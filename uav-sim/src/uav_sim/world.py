@@ -2,10 +2,11 @@
 LiPo battery. All randomness comes from the RNG passed in (seeded from SIM_SEED at every boot)."""
 from __future__ import annotations
 
-import math
+from math import degrees, radians
 
-# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
-from cython.cimports.libc.math import cos, sin, sqrt
+# compiled: the C library's functions (and M_PI, which is math.pi), called as CPython's math module calls them;
+# interpreted: that module's
+from cython.cimports.libc.math import cos, pi, sin, sqrt
 import random
 from dataclasses import dataclass
 
@@ -24,15 +25,15 @@ class Home:
 
 def lat_lon_of(home: Home, n: float, e: float) -> tuple[float, float]:
     """Latitude and longitude (deg) of the point n, e metres north and east of home (flat earth near home)."""
-    lat = home.lat + math.degrees(n / EARTH_RADIUS)
-    lon = home.lon + math.degrees(e / (EARTH_RADIUS * cos(math.radians(home.lat))))
+    lat = home.lat + degrees(n / EARTH_RADIUS)
+    lon = home.lon + degrees(e / (EARTH_RADIUS * cos(radians(home.lat))))
     return lat, lon
 
 
 def ne_of(home: Home, lat: float, lon: float) -> tuple[float, float]:
     """Metres north and east of home of a latitude and longitude (deg)."""
-    n = math.radians(lat - home.lat) * EARTH_RADIUS
-    e = math.radians(lon - home.lon) * EARTH_RADIUS * cos(math.radians(home.lat))
+    n = radians(lat - home.lat) * EARTH_RADIUS
+    e = radians(lon - home.lon) * EARTH_RADIUS * cos(radians(home.lat))
     return n, e
 
 
@@ -56,7 +57,7 @@ class Wind:
     def update(self, t: float, speed: float, from_deg: float, turbulence: float, gusts: bool, dt: float = DT
                ) -> tuple[float, float, float]:
         """The wind (m/s NED) at time t, the turbulence advanced by dt s."""
-        to_rad = math.radians(from_deg + 180.0)
+        to_rad = radians(from_deg + 180.0)
         n, e = speed * cos(to_rad), speed * sin(to_rad)
         if turbulence > 0.0:
             a = dt / self.TURB_TAU
@@ -67,7 +68,7 @@ class Wind:
             self.turb_d += -a * self.turb_d + 0.3 * s * g(0.0, 1.0)
         if gusts:
             if t >= self.next_gust:
-                heading = self.rng.uniform(0.0, 2.0 * math.pi)
+                heading = self.rng.uniform(0.0, 2.0 * pi)
                 strength = self.rng.uniform(self.GUST_SPEED_MIN, self.GUST_SPEED_MAX)
                 self.gust_n, self.gust_e = strength * cos(heading), strength * sin(heading)
                 self.gust_end = t + self.GUST_DURATION
@@ -78,15 +79,16 @@ class Wind:
         return n + self.turb_n, e + self.turb_e, self.turb_d
 
 
+# The battery's pack: (state of charge, open-circuit volts per cell), from a typical LiPo discharge curve
+OCV_CURVE = ((0.0, 3.0), (0.05, 3.3), (0.1, 3.55), (0.2, 3.68), (0.4, 3.78), (0.6, 3.88), (0.8, 4.0), (1.0, 4.2))
+OCV_SOC = tuple(soc for soc, _ in OCV_CURVE)  # the curve's columns apart: the step reads them by index, unboxed
+OCV_CELL = tuple(cell for _, cell in OCV_CURVE)
+CELLS = 3
+RESISTANCE = 0.03  # ohm, internal resistance that sags the voltage under load
+
+
 class Battery:
     """LiPo pack: open-circuit voltage from charge state, sag through internal resistance."""
-
-    # (state of charge, open-circuit volts per cell), from a typical LiPo discharge curve
-    OCV_CURVE = ((0.0, 3.0), (0.05, 3.3), (0.1, 3.55), (0.2, 3.68), (0.4, 3.78), (0.6, 3.88), (0.8, 4.0),
-                 (1.0, 4.2))
-    OCV_SEGMENTS = tuple(zip(OCV_CURVE, OCV_CURVE[1:]))
-    CELLS = 3
-    RESISTANCE = 0.03  # ohm, internal resistance that sags the voltage under load
 
     def __init__(self, idle_current: float) -> None:
         self.idle_current = idle_current  # A drawn by the avionics alone
@@ -107,10 +109,12 @@ class Battery:
         self.current = current
         self.consumed_ah += self.current * dt / 3600.0
         soc = self.soc()
-        cell = self.OCV_CURVE[0][1]
-        for (s0, v0), (s1, v1) in self.OCV_SEGMENTS:
+        cell = OCV_CELL[0]
+        for i in range(1, len(OCV_SOC)):
+            s1 = OCV_SOC[i]
             if soc <= s1:
+                s0, v0, v1 = OCV_SOC[i - 1], OCV_CELL[i - 1], OCV_CELL[i]
                 cell = v0 + (v1 - v0) * (soc - s0) / (s1 - s0)
                 break
-        ocv = cell * self.CELLS * self.full_voltage / (4.2 * self.CELLS)
-        self.voltage = max(0.0, ocv - self.current * self.RESISTANCE)
+        ocv = cell * CELLS * self.full_voltage / (4.2 * CELLS)
+        self.voltage = max(0.0, ocv - self.current * RESISTANCE)

@@ -5,17 +5,18 @@ changes, so that the hot loop only reads attributes.
 """
 from __future__ import annotations
 
-import math
+from math import hypot, radians
 
-# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
-from cython.cimports.libc.math import atan, cos, sin
+# compiled: the C library's functions (and M_PI, which is math.pi), called as CPython's math module calls them;
+# interpreted: that module's
+from cython.cimports.libc.math import atan, cos, pi, sin
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
 from uav_sim.world import DT, GRAVITY
 
 CM = 0.01  # m per cm
-CDEG = math.radians(0.01)  # rad per centidegree
-RATE_LIMIT_RP = math.radians(360.0)  # rad/s, roll/pitch rate demand limit of the angle controller
+CDEG = radians(0.01)  # rad per centidegree
+RATE_LIMIT_RP = radians(360.0)  # rad/s, roll/pitch rate demand limit of the angle controller
 YAW_RATE_ERROR_FILTER_HZ = 0.0  # no error filter: the simulated gyro is clean enough
 ACCEL_Z_ERROR_FILTER_HZ = 20.0  # PSC_ACCZ_FLTE default
 ACCEL_XY_MAX = 9.0  # m/s/s horizontal acceleration limit before the lean-angle limit
@@ -32,7 +33,7 @@ class Gains:
         self.rat_rll = (g["ATC_RAT_RLL_P"], g["ATC_RAT_RLL_I"], g["ATC_RAT_RLL_D"], g["ATC_RAT_RLL_IMAX"])
         self.rat_pit = (g["ATC_RAT_PIT_P"], g["ATC_RAT_PIT_I"], g["ATC_RAT_PIT_D"], g["ATC_RAT_PIT_IMAX"])
         self.rat_yaw = (g["ATC_RAT_YAW_P"], g["ATC_RAT_YAW_I"], 0.0, g["ATC_RAT_YAW_IMAX"])
-        self.yaw_rate_max = math.radians(g["ATC_RATE_Y_MAX"]) if g["ATC_RATE_Y_MAX"] > 0 else math.radians(360.0)
+        self.yaw_rate_max = radians(g["ATC_RATE_Y_MAX"]) if g["ATC_RATE_Y_MAX"] > 0 else radians(360.0)
         self.angle_max = g["ANGLE_MAX"] * CDEG
         self.posxy_p = g["PSC_POSXY_P"]
         self.velxy_p, self.velxy_i, self.velxy_d = g["PSC_VELXY_P"], g["PSC_VELXY_I"], g["PSC_VELXY_D"]
@@ -60,7 +61,7 @@ class RatePid:
                error_filter_hz: float = 0.0) -> float:
         p, i, d, imax = gains
         if error_filter_hz > 0.0:
-            alpha = DT / (DT + 1.0 / (2.0 * math.pi * error_filter_hz))
+            alpha = DT / (DT + 1.0 / (2.0 * pi * error_filter_hz))
             self.filtered_error += alpha * (error - self.filtered_error)
             error = self.filtered_error
         if integrate:
@@ -96,7 +97,7 @@ class AttitudeController:
         self.yaw_target = wrap_pi(self.yaw_target + yaw_rate_ff * DT)
         e_roll, e_pitch = roll_t - roll, pitch_t - pitch
         e_yaw = wrap_pi(self.yaw_target - yaw) if yaw_hold else 0.0
-        self.angle_error = math.hypot(e_roll, e_pitch)
+        self.angle_error = hypot(e_roll, e_pitch)
         p_t = clamp(g.ang_rll_p * e_roll, -RATE_LIMIT_RP, RATE_LIMIT_RP)
         q_t = clamp(g.ang_pit_p * e_pitch, -RATE_LIMIT_RP, RATE_LIMIT_RP)
         r_t = clamp(g.ang_yaw_p * e_yaw + yaw_rate_ff, -g.yaw_rate_max, g.yaw_rate_max)
@@ -157,7 +158,7 @@ class PositionController:
     def shape_xy_to(self, goal_n: float, goal_e: float, speed: float, accel: float) -> None:
         """Move the setpoint towards a goal position within a speed and acceleration."""
         dn, de = goal_n - self.tn, goal_e - self.te
-        dist = math.hypot(dn, de)
+        dist = hypot(dn, de)
         want = min(speed, sqrt_controller(dist, self.gains.posxy_p, accel)) if dist > 1e-6 else 0.0
         wn, we = (dn / dist * want, de / dist * want) if dist > 1e-6 else (0.0, 0.0)
         self.shape_xy_vel(wn, we, accel)
@@ -165,7 +166,7 @@ class PositionController:
     def shape_xy_vel(self, want_n: float, want_e: float, accel: float) -> None:
         step = accel * DT
         dvn, dve = want_n - self.tvn, want_e - self.tve
-        dv = math.hypot(dvn, dve)
+        dv = hypot(dvn, dve)
         if dv > step:
             dvn, dve = dvn / dv * step, dve / dv * step
         self.tvn += dvn
@@ -190,7 +191,7 @@ class PositionController:
         an = self.tan + g.velxy_p * en + self.vi_n + g.velxy_d * (en - self.last_ve_n) / DT * 0.02
         ae = self.tae + g.velxy_p * ee + self.vi_e + g.velxy_d * (ee - self.last_ve_e) / DT * 0.02
         self.last_ve_n, self.last_ve_e = en, ee
-        a = math.hypot(an, ae)
+        a = hypot(an, ae)
         if a > ACCEL_XY_MAX:
             an, ae = an / a * ACCEL_XY_MAX, ae / a * ACCEL_XY_MAX
         return accel_to_lean(an, ae, yaw)
@@ -241,7 +242,7 @@ class PositionController:
         cmd_climb = self.tclimb + g.posz_p * (self.talt - alt)
         accel_target = g.velz_p * (cmd_climb - climb) + self.taccel_z
         err_cmss = (accel_target - accel_up) * 100.0
-        alpha = DT / (DT + 1.0 / (2.0 * math.pi * ACCEL_Z_ERROR_FILTER_HZ))
+        alpha = DT / (DT + 1.0 / (2.0 * pi * ACCEL_Z_ERROR_FILTER_HZ))
         self.acc_err += alpha * (err_cmss - self.acc_err)
         if integrate:
             self.acc_i = clamp(self.acc_i + self.acc_err * g.accz_i * DT * 0.001, -g.accz_imax, g.accz_imax)

@@ -5,10 +5,11 @@ body-to-world. One explicit (semi-implicit Euler) step of ``DT`` seconds; all ra
 """
 from __future__ import annotations
 
-import math
+from math import hypot, radians
 
-# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
-from cython.cimports.libc.math import asin, atan2, sqrt
+# compiled: the C library's functions (and M_PI, which is math.pi), called as CPython's math module calls them;
+# interpreted: that module's
+from cython.cimports.libc.math import asin, atan2, cos, pi, sin, sqrt
 
 from uav_sim.maths import quat_from_euler
 from uav_sim.world import DT, GRAVITY
@@ -31,8 +32,8 @@ CURRENT_AT_HOVER = 14.0  # A drawn by all motors at hover output
 CURRENT_AVIONICS = 0.6  # A drawn always
 # Quad-X motors in ArduPilot order: (angle from the nose in deg, +1 counter-clockwise propeller)
 MOTOR_LAYOUT = ((45.0, 1), (-135.0, 1), (-45.0, -1), (135.0, -1))
-MOTOR_X = tuple(ARM_LENGTH * math.cos(math.radians(a)) for a, _ in MOTOR_LAYOUT)
-MOTOR_Y = tuple(ARM_LENGTH * math.sin(math.radians(a)) for a, _ in MOTOR_LAYOUT)
+MOTOR_X = tuple(ARM_LENGTH * cos(radians(a)) for a, _ in MOTOR_LAYOUT)
+MOTOR_Y = tuple(ARM_LENGTH * sin(radians(a)) for a, _ in MOTOR_LAYOUT)
 MOTOR_DIR = tuple(d for _, d in MOTOR_LAYOUT)
 MOTOR_X0, MOTOR_X1, MOTOR_X2, MOTOR_X3 = MOTOR_X
 MOTOR_Y0, MOTOR_Y1, MOTOR_Y2, MOTOR_Y3 = MOTOR_Y
@@ -161,7 +162,7 @@ class Airframe:
         self.fz = self.r02 * sn + self.r12 * se + self.r22 * sd
 
     def _ground_friction(self) -> None:
-        speed = math.hypot(self.vn, self.ve)
+        speed = hypot(self.vn, self.ve)
         if speed <= GROUND_FRICTION_DECEL * DT:
             self.vn = self.ve = 0.0
         else:
@@ -177,7 +178,7 @@ class Airframe:
         if self.vd > IMPACT_TIPOVER_SPEED:
             # the frame lands on an arm and rests on its side
             self.tipped_over = True
-            roll = math.pi / 2
+            roll = pi / 2
         else:
             roll = pitch = 0.0
         self.vd = 0.0

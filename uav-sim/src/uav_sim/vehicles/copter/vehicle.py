@@ -5,10 +5,11 @@ current vehicle time and return ArduPilot's answer; STATUSTEXT lines go to ``sel
 """
 from __future__ import annotations
 
-from math import acos, degrees, hypot, pi, radians
+from math import acos, degrees, hypot, radians
 
-# compiled: the C library's functions, called as CPython's math module calls them; interpreted: that module's
-from cython.cimports.libc.math import atan2, cos, sin, sqrt
+# compiled: the C library's functions (and M_PI, which is math.pi), called as CPython's math module calls them;
+# interpreted: that module's
+from cython.cimports.libc.math import atan2, cos, pi, sin, sqrt
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from uav_sim.maths import clamp, sqrt_controller, wrap_pi
