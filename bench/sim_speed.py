@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import dronekit
 import psutil
 from dronekit import VehicleMode
+from uav_commands.link import keep_up_with_free_running
 from uav_commands.vehicles import DEFAULT_HOME, EmbeddedVehicle, SitlVehicle
 
 SITL_INSTANCES = (3, 4, 5)
@@ -182,9 +183,11 @@ def measure(label: str, start, stop, connection: str, seconds: float, kind: str,
     start()
     try:
         launched = time.monotonic() - w0
-        vehicle = dronekit.connect(connection, wait_ready=True, timeout=120, heartbeat_timeout=60,
-                                   rate=STREAM_RATE)
+        vehicle = dronekit.connect(connection, wait_ready=False, heartbeat_timeout=60, rate=STREAM_RATE)
         try:
+            # before the parameters and streams flood in: a vehicle running flat out otherwise runs far ahead
+            keep_up_with_free_running(vehicle._handler.master)
+            vehicle.wait_ready(True, timeout=120)
             clock = VehicleClock(vehicle)
             armable = clock.run("armable", 300.0, done=lambda: vehicle.is_armable)
             if not vehicle.is_armable:

@@ -15,6 +15,7 @@ import collections
 import contextlib
 import logging
 import math
+import socket
 import threading
 import time
 import weakref
@@ -73,6 +74,12 @@ predicates read. Waking it on every message would hand the GIL back and forth ~1
 the waits poll every 0.1 wall s as well, for whatever else they read."""
 TCP_RECV_CHUNK = 65536
 """Bytes read from a TCP link at once (see :func:`_read_tcp_in_chunks`)."""
+FREE_RUN_RECEIVE_BUFFER = 8192
+"""Bytes asked for as a TCP link's receive buffer (SO_RCVBUF, the kernel doubles it) when the vehicle runs free
+(:func:`keep_up_with_free_running`): the flow control that keeps a vehicle running as fast as it can from running
+ahead of its client (uav-sim's ``CLIENT_BEHIND``, ArduPilot SITL's own) sees only what the client's kernel has not
+yet taken, and the kernel's receive autotuning lets that grow to tens of MB, hundreds of vehicle seconds behind a
+client that decodes more slowly than the vehicle flies. 16 KB is about 7 vehicle s of DroneKit's 4 Hz streams."""
 LOCKSTEP_GRANT_COMMAND = 31010  # MAV_CMD_USER_1, docs/INTERFACES.md "Lockstep"
 GRANT_ACKS_REFUSALS_ONLY = 1
 """``param2`` of a lockstep grant: the simulator acknowledges it only if it refuses it (the grant's closing
@@ -140,6 +147,14 @@ def _read_tcp_in_chunks(master: Any) -> None:
                 return b""
             return recv(TCP_RECV_CHUNK)
         master.recv = recv_chunk
+
+
+def keep_up_with_free_running(master: Any) -> None:
+    """Give a pymavlink TCP link the fixed :data:`FREE_RUN_RECEIVE_BUFFER`, so that a free-running vehicle that
+    waits for its client (see there) stays within that many bytes of what the client has read. Not in lockstep,
+    where the client reads a grant's telemetry only once all of it arrived, and a grant may send more."""
+    if isinstance(master, mavutil.mavtcp):
+        master.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, FREE_RUN_RECEIVE_BUFFER)
 
 
 class UastVehicle(dronekit.Vehicle):
@@ -672,6 +687,8 @@ def connect(connection_string: str, timeout: float = 30.0, *, rate: int = 4,
         vehicle.wait_wall(lambda: vehicle._params_loaded, max(0.0, deadline - time.monotonic()),
                           "complete parameter set")
         vehicle.lockstep = vehicle.parameters.get("SIM_LOCKSTEP") == 1
+        if not vehicle.lockstep:
+            keep_up_with_free_running(vehicle._handler.master)
         vehicle.request_telemetry()
         with vehicle.armable_telemetry():  # gps_0
             if vehicle.lockstep:
