@@ -462,9 +462,10 @@ class UastVehicle(dronekit.Vehicle):
     def _even_spacing(now: float, targets: Sequence[float]) -> float | None:
         """The spacing of ``targets`` from ``now`` when there are several and they are evenly spaced (to
         :data:`GRANT_MARK_MS_GRID`), else None."""
+        if len(targets) < 2:
+            return None
         steps_ms = [round((b - a) * 1000) for a, b in zip([now, *targets], targets)]
-        if len(targets) < 2 or any(abs(ms - steps_ms[0]) >= GRANT_MARK_MS_GRID for ms in steps_ms) \
-                or steps_ms[0] <= 0:
+        if steps_ms[0] <= 0 or any(abs(ms - steps_ms[0]) >= GRANT_MARK_MS_GRID for ms in steps_ms):
             return None
         return steps_ms[0] / 1000.0
 
