@@ -23,9 +23,10 @@ RUNS = 40_000
 enough to fill the socket's buffers many times over at these rates (and to pass the 4 MB after which it dropped a
 client that did not read)."""
 
-HELD = 200
-"""run_once calls without a step after which the vehicle counts as waiting for its client (a burst of messages may
-hold it for a call or two before the client's side acknowledges it, as it does without reading)."""
+HELD = 1000
+"""run_once calls without a step (0.5 s of CLIENT_WAIT) after which the vehicle counts as waiting for its client: a
+burst of messages may hold it until the client's side acknowledges them, as it does without reading, which TCP may
+delay by up to 200 ms (TCP_DELACK_MAX)."""
 
 
 def _free_running_simulator() -> Simulator:
