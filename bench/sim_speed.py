@@ -1,17 +1,26 @@
-"""Real-time factor of the embedded simulator with a DroneKit client attached at DroneKit's default stream rates
+"""Real-time factor of the embedded simulator with a client attached at DroneKit's default stream rates
 (REQUEST_DATA_STREAM all at 4 Hz), free-running, on the ground and while flying (copter: take-off, hover, circle;
 plane: take-off, loiter, circle), and its launch-to-armable time; ArduPilot SITL side by side at the same
 speed-ups when ARDUPILOT_SITL (copter) or ARDUPILOT_SITL_PLANE (plane) is set.
 
     .venv/bin/python bench/sim_speed.py [--vehicle copter|plane] [--speedup 20 0] [--seconds 60] [--seed 1]
-                                        [--cpus 1,2]
+                                        [--cpus 1,2] [--client uast,dronekit] [--repeat 1]
     ARDUPILOT_SITL=/work/sitl/bin/arducopter .venv/bin/python bench/sim_speed.py
     ARDUPILOT_SITL_PLANE=/work/sitl/bin/arduplane .venv/bin/python bench/sim_speed.py --vehicle plane
+
+``--client`` names the clients measured, one figure set each, in the given order, in the same run (with
+``--repeat N``, N rounds of them alternately for every speed-up and CPU count): ``uast`` is the pipeline's own,
+:func:`uav_commands.connect` (its :class:`~uav_commands.link.UastVehicle`: 64 KB reads, its message hook, the
+fixed receive buffer of a free-running vehicle), with its telemetry put back to the bench's streams once connected
+(DroneKit's REQUEST_DATA_STREAM all at 4 Hz and the 1 Hz HEARTBEAT, where the pipeline asks for 10 Hz); ``dronekit``
+is a plain ``dronekit.connect``, shown beside it so that nothing is hidden. Both fly the same flight through the
+same DroneKit attributes.
 
 ``--speedup 0`` runs the embedded simulator as fast as it can, and SITL at ``--speedup`` :data:`SITL_FLAT_OUT`
 (SITL has no "as fast as possible" setting; that speed-up is beyond what it reaches). Every phase waits on
 vehicle time (the newest time_boot_ms); wall time is only measured. Last line: ``realtime_factor=<n>``, the
-embedded simulator's vehicle seconds per wall second while flying at speed-up 0 (else at the last speed-up).
+embedded simulator's vehicle seconds per wall second while flying at speed-up 0 (else at the last speed-up), with
+the pipeline's client (``uast``; DroneKit's if ``--client`` leaves it out), its last round.
 ``vehicle_s_per_cpu_s`` is the vehicle seconds from armable to the end per CPU second of the simulator's process:
 on a loaded machine the wall-time figures measure the load, this one the simulator; the load average is printed
 before the last line.
@@ -24,12 +33,13 @@ microseconds per vehicle second of the simulator and of the client, and ``cpu_bo
 those CPU costs allow on N idle cores, vehicle seconds / max((simulator + client CPU s) / N, simulator CPU s,
 client CPU s), which does not depend on the load (each process runs on one core at a time; it leaves out the wake-up
 latencies, so the flying figure on idle cores is below it). The last line is then the last count's flying
-``realtime_factor`` at speed-up 0.
+``realtime_factor`` at speed-up 0 (``--cpus 1,2``: both cores'), with the client named above.
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
 import os
 import socket
 import sys
@@ -40,7 +50,8 @@ from dataclasses import dataclass
 import dronekit
 import psutil
 from dronekit import VehicleMode
-from uav_commands.link import keep_up_with_free_running
+from pymavlink import mavutil
+from uav_commands.link import connect, keep_up_with_free_running
 from uav_commands.vehicles import DEFAULT_HOME, EmbeddedVehicle, SitlVehicle
 
 SITL_INSTANCES = (3, 4, 5)
@@ -62,6 +73,10 @@ SITL_ENVIRONMENT = {"copter": ("ARDUPILOT_SITL", "quad"), "plane": ("ARDUPILOT_S
 WALL_WATCHDOG = 300.0
 """Wall seconds any one phase may take before the benchmark gives up on the vehicle."""
 TIME_MESSAGES = ("SYSTEM_TIME", "ATTITUDE", "GLOBAL_POSITION_INT")
+CLIENTS = ("uast", "dronekit")
+"""``--client``: the pipeline's (uav_commands.connect), then a plain DroneKit one."""
+CONNECT_TIMEOUT = 120.0
+"""Wall seconds to connect and see the vehicle ready (its parameters and first telemetry)."""
 
 
 @dataclass
@@ -174,20 +189,37 @@ def fly_plane(vehicle: dronekit.Vehicle, clock: VehicleClock, seconds: float) ->
 FLIGHTS = {"copter": fly_copter, "plane": fly_plane}
 
 
-def measure(label: str, start, stop, connection: str, seconds: float, kind: str, pid,
+def connect_client(client: str, connection: str) -> dronekit.Vehicle:
+    """The ``client`` (:data:`CLIENTS`) connected to ``connection``, ready, streaming DroneKit's 4 Hz."""
+    if client == "uast":
+        vehicle = connect(connection, timeout=CONNECT_TIMEOUT, rate=STREAM_RATE)
+        # back to what DroneKit's connect asked for: every stream at 4 Hz, HEARTBEAT at its default rate (interval
+        # 0: 1 Hz), where connect's request_telemetry asked for 10 Hz
+        vehicle._master.mav.request_data_stream_send(0, 0, mavutil.mavlink.MAV_DATA_STREAM_ALL, STREAM_RATE, 1)
+        vehicle.command_long(mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT, 0)
+        return vehicle
+    vehicle = dronekit.connect(connection, wait_ready=False, heartbeat_timeout=60, rate=STREAM_RATE)
+    try:
+        # before the parameters and streams flood in: a vehicle running flat out otherwise runs far ahead
+        keep_up_with_free_running(vehicle._handler.master)
+        vehicle.wait_ready(True, timeout=CONNECT_TIMEOUT)
+    except BaseException:
+        vehicle.close()
+        raise
+    return vehicle
+
+
+def measure(label: str, start, stop, connection: str, seconds: float, kind: str, pid, client: str,
             cpus: int | None = None) -> dict[str, float]:
-    """Launch (``start``), connect DroneKit, wait armable, fly; figures of one configuration. ``pid()``: the
-    vehicle's process id once started; ``cpus``: the CPUs this process and the vehicle are pinned to, for
+    """Launch (``start``), connect the ``client``, wait armable, fly; figures of one configuration. ``pid()``:
+    the vehicle's process id once started; ``cpus``: the CPUs this process and the vehicle are pinned to, for
     ``cpu_bound_rtf``."""
     w0 = time.monotonic()
     start()
     try:
         launched = time.monotonic() - w0
-        vehicle = dronekit.connect(connection, wait_ready=False, heartbeat_timeout=60, rate=STREAM_RATE)
+        vehicle = connect_client(client, connection)
         try:
-            # before the parameters and streams flood in: a vehicle running flat out otherwise runs far ahead
-            keep_up_with_free_running(vehicle._handler.master)
-            vehicle.wait_ready(True, timeout=120)
             clock = VehicleClock(vehicle)
             armable = clock.run("armable", 300.0, done=lambda: vehicle.is_armable)
             if not vehicle.is_armable:
@@ -270,8 +302,16 @@ def main() -> int:
     ap.add_argument("--cpus", metavar="N[,N...]",
                     help="the embedded simulator and this client pinned to N CPUs, once per N given (1,2: one core, "
                          "both cores)")
+    ap.add_argument("--client", default=",".join(CLIENTS), metavar="NAME[,NAME...]",
+                    help=f"the clients measured, one figure set each, in this order ({', '.join(CLIENTS)}: the "
+                         "pipeline's uav_commands.connect, a plain dronekit.connect)")
+    ap.add_argument("--repeat", type=int, default=1, help="rounds of the clients, alternately")
     args = ap.parse_args()
     cpu_counts = [int(n) for n in args.cpus.split(",")] if args.cpus else [None]
+    clients = args.client.split(",")
+    if not clients or any(c not in CLIENTS for c in clients):
+        ap.error(f"--client {args.client}: choose among {', '.join(CLIENTS)}")
+    reported = "uast" if "uast" in clients else clients[0]
     kind = args.vehicle
     sitl_variable, sitl_model = SITL_ENVIRONMENT[kind]
     sitl = os.environ.get(sitl_variable)
@@ -281,22 +321,23 @@ def main() -> int:
               f"{' '.join(f'{k}={v}' for k, v in BENCH_PARAMETERS[kind].items())}")
     flying_rtf: dict[float, float] = {}
     for speedup in args.speedup:
-        for cpus in cpu_counts:
+        for cpus, _, client in itertools.product(cpu_counts, range(args.repeat), clients):
             instance = free_embedded_instance()
             sim = EmbeddedVehicle(instance=instance, speedup=speedup, seed=args.seed, home=DEFAULT_HOME,
                                   lockstep=False, vehicle=kind)
             on = "" if cpus is None else f" cpus={cpus}"
             print(f"config: vehicle=uav-sim --vehicle {kind} instance={instance} speedup={speedup:g} lockstep=off "
-                  f"seed={args.seed} client=dronekit rate={STREAM_RATE}Hz{on} phases=[{phases}]", flush=True)
+                  f"seed={args.seed} client={client} rate={STREAM_RATE}Hz{on} phases=[{phases}]", flush=True)
             with pinned(cpus):
                 figures = measure("uav-sim", sim.start, sim.stop, sim.connection_string, args.seconds, kind,
-                                  lambda: sim.process.pid, cpus)
-            report(f"uav-sim speedup={speedup:g}{on}", figures)
+                                  lambda: sim.process.pid, client, cpus)
+            report(f"uav-sim speedup={speedup:g}{on} client={client}", figures)
             if cpus is not None:
-                print(f"cpus={cpus}: realtime_factor={figures['flying_rtf']:.1f} (flying, wall) "
+                print(f"cpus={cpus} client={client}: realtime_factor={figures['flying_rtf']:.1f} (flying, wall) "
                       f"cpu_bound_rtf={figures['cpu_bound_rtf']:.1f} (CPU) speedup={speedup:g} "
                       f"load_average={os.getloadavg()[0]:.1f}", flush=True)
-            flying_rtf[speedup] = figures["flying_rtf"]
+            if client == reported:
+                flying_rtf[speedup] = figures["flying_rtf"]
         if not sitl:
             print(f"config: vehicle=ardupilot-sitl skipped ({sitl_variable} not set)", flush=True)
             continue
@@ -307,11 +348,12 @@ def main() -> int:
             continue
         vehicle = SitlVehicle(binary=sitl, instance=sitl_instance, speedup=sitl_speedup, home=DEFAULT_HOME,
                               model=sitl_model)
-        print(f"config: vehicle=ardupilot-sitl binary={sitl} instance={sitl_instance} speedup={sitl_speedup:g} "
-              f"model={sitl_model} client=dronekit rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
-        report(f"ardupilot-sitl speedup={sitl_speedup:g}",
-               measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds, kind,
-                       lambda: vehicle.process.pid))
+        for client in clients:
+            print(f"config: vehicle=ardupilot-sitl binary={sitl} instance={sitl_instance} speedup={sitl_speedup:g} "
+                  f"model={sitl_model} client={client} rate={STREAM_RATE}Hz phases=[{phases}]", flush=True)
+            report(f"ardupilot-sitl speedup={sitl_speedup:g} client={client}",
+                   measure("ardupilot-sitl", vehicle.start, vehicle.stop, vehicle.connection_string, args.seconds,
+                           kind, lambda: vehicle.process.pid, client))
     print("load_average=" + "/".join(f"{x:.1f}" for x in os.getloadavg()) + " (the machine's, as it ended)")
     print(f"realtime_factor={flying_rtf.get(0.0, flying_rtf[args.speedup[-1]]):.1f}")
     return 0
