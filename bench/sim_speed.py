@@ -10,8 +10,8 @@ speed-ups when ARDUPILOT_SITL (copter) or ARDUPILOT_SITL_PLANE (plane) is set.
 
 ``--client`` names the clients measured, one figure set each, in the given order, in the same run (with
 ``--repeat N``, N rounds of them alternately for every speed-up and CPU count): ``uast`` is the pipeline's own,
-:func:`uav_commands.connect` (its :class:`~uav_commands.link.UastVehicle`: 64 KB reads, its message hook, the
-fixed receive buffer of a free-running vehicle), with its telemetry put back to the bench's streams once connected
+:func:`uav_commands.connect` (its :class:`~uav_commands.link.UastVehicle`: its chunked reads, its message hook,
+the fixed receive buffer of a free-running vehicle), with its telemetry put back to the bench's streams once connected
 (DroneKit's REQUEST_DATA_STREAM all at 4 Hz and the 1 Hz HEARTBEAT, where the pipeline asks for 10 Hz); ``dronekit``
 is a plain ``dronekit.connect``, shown beside it so that nothing is hidden. Both fly the same flight through the
 same DroneKit attributes.

@@ -30,6 +30,9 @@ log = logging.getLogger(__name__)
 mavlink = mavutil.mavlink
 _connected: "weakref.WeakValueDictionary[str, UastVehicle]" = weakref.WeakValueDictionary()
 """The live connection of each connection string, so that a simulator's reset can use it."""
+_free_running_links: "weakref.WeakSet[Any]" = weakref.WeakSet()
+"""The TCP links of free-running vehicles (:func:`keep_up_with_free_running`), which :func:`_read_tcp_in_chunks`
+reads :data:`FREE_RUN_RECV_CHUNK` at a time."""
 
 LINK_TIMEOUT = 3.0
 """Wall seconds without a HEARTBEAT after which the link is declared lost (docs/INTERFACES.md)."""
@@ -74,6 +77,13 @@ predicates read. Waking it on every message would hand the GIL back and forth ~1
 the waits poll every 0.1 wall s as well, for whatever else they read."""
 TCP_RECV_CHUNK = 65536
 """Bytes read from a TCP link at once (see :func:`_read_tcp_in_chunks`)."""
+FREE_RUN_RECV_CHUNK = 512
+"""Bytes read at once from the TCP link of a free-running vehicle (:func:`keep_up_with_free_running`): less than
+uav-sim's ``CLIENT_BEHIND`` (1 KB), the client's backlog at which a vehicle running as fast as it can waits for its
+client. Reading the socket whole, the client left a core idle a quarter of the time, both waiting (the simulator
+looks again every 0.5 ms); in parts that free the socket's buffer while the client still has messages to decode,
+the simulator runs on meanwhile: bench/sim_speed.py flying 235 -> 294x on one core, 223 -> 296x on two, the same
+CPU (docs/PERFORMANCE.md, "Fifth session, CLIENT")."""
 FREE_RUN_RECEIVE_BUFFER = 8192
 """Bytes asked for as a TCP link's receive buffer (SO_RCVBUF, the kernel doubles it) when the vehicle runs free
 (:func:`keep_up_with_free_running`): the flow control that keeps a vehicle running as fast as it can from running
@@ -137,7 +147,8 @@ def _read_tcp_in_chunks(master: Any) -> None:
     socket again. While the parser's buffer holds at least the length of the message it expects next (after a
     message: its header), the socket is not asked again (a recv that finds nothing raises and catches
     BlockingIOError, once per message otherwise); if that message is not complete after all, recv_msg returns
-    nothing and DroneKit's reader waits on the socket for the rest."""
+    nothing and DroneKit's reader waits on the socket for the rest. A free-running vehicle's link is read
+    :data:`FREE_RUN_RECV_CHUNK` at a time (see there), any other's :data:`TCP_RECV_CHUNK`."""
     if isinstance(master, mavutil.mavtcp):
         recv = master.recv
 
@@ -145,16 +156,18 @@ def _read_tcp_in_chunks(master: Any) -> None:
             parser = master.mav  # replaced when the link switches to MAVLink 2
             if parser.buf_len() >= parser.expected_length:
                 return b""
-            return recv(TCP_RECV_CHUNK)
+            return recv(FREE_RUN_RECV_CHUNK if master in _free_running_links else TCP_RECV_CHUNK)
         master.recv = recv_chunk
 
 
 def keep_up_with_free_running(master: Any) -> None:
     """Give a pymavlink TCP link the fixed :data:`FREE_RUN_RECEIVE_BUFFER`, so that a free-running vehicle that
-    waits for its client (see there) stays within that many bytes of what the client has read. Not in lockstep,
-    where the client reads a grant's telemetry only once all of it arrived, and a grant may send more."""
+    waits for its client (see there) stays within that many bytes of what the client has read, and, where
+    :func:`_read_tcp_in_chunks` reads it, :data:`FREE_RUN_RECV_CHUNK` at a time. Not in lockstep, where the
+    client reads a grant's telemetry only once all of it arrived, and a grant may send more."""
     if isinstance(master, mavutil.mavtcp):
         master.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, FREE_RUN_RECEIVE_BUFFER)
+        _free_running_links.add(master)
 
 
 class UastVehicle(dronekit.Vehicle):
