@@ -82,8 +82,8 @@ FREE_RUN_RECV_CHUNK = 512
 uav-sim's ``CLIENT_BEHIND`` (1 KB), the client's backlog at which a vehicle running as fast as it can waits for its
 client. Reading the socket whole, the client left a core idle a quarter of the time, both waiting (the simulator
 looks again every 0.5 ms); in parts that free the socket's buffer while the client still has messages to decode,
-the simulator runs on meanwhile: bench/sim_speed.py flying 235 -> 294x on one core, 223 -> 296x on two, the same
-CPU (docs/PERFORMANCE.md, "Fifth session, CLIENT")."""
+the simulator runs on meanwhile: bench/sim_speed.py flying 238 -> 270x on one core, 238 -> 305x on two
+(alternately, loaded), the same CPU (docs/PERFORMANCE.md, "Fifth session, CLIENT")."""
 FREE_RUN_RECEIVE_BUFFER = 8192
 """Bytes asked for as a TCP link's receive buffer (SO_RCVBUF, the kernel doubles it) when the vehicle runs free
 (:func:`keep_up_with_free_running`): the flow control that keeps a vehicle running as fast as it can from running
