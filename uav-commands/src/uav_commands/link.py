@@ -79,7 +79,7 @@ TCP_RECV_CHUNK = 65536
 """Bytes read from a TCP link at once (see :func:`_read_tcp_in_chunks`)."""
 FREE_RUN_RECV_CHUNK = 512
 """Bytes read at once from the TCP link of a free-running vehicle (:func:`keep_up_with_free_running`): less than
-uav-sim's ``CLIENT_BEHIND`` (1 KB), the client's backlog at which a vehicle running as fast as it can waits for its
+uav-sim's ``CLIENT_BEHIND`` (4 KB), the client's backlog at which a vehicle running as fast as it can waits for its
 client. Reading the socket whole, the client left a core idle a quarter of the time, both waiting (the simulator
 looks again every 0.5 ms); in parts that free the socket's buffer while the client still has messages to decode,
 the simulator runs on meanwhile: bench/sim_speed.py flying 238 -> 270x on one core, 238 -> 305x on two

@@ -34,11 +34,15 @@ FREE_RUN_CHUNK = 10  # physics steps between socket polls when running as fast a
 # grant waits for its end anyway, so a short grant runs in one go and its telemetry leaves in one send
 GRANT_CHUNK = 200
 MAX_BACKLOG = 4 * 1024 * 1024  # bytes queued for a client that does not read, before it is dropped
-CLIENT_BEHIND = 1024
+CLIENT_BEHIND = 4096
 """Bytes a TCP client may leave unread (sent, not acknowledged by its side) before a simulator running as fast as it
-can waits for it: ArduPilot SITL's own bound (SITL_State::wait_clock, the same test of its TCP out-queue). Without
-it the vehicle ran hundreds of vehicle seconds ahead of a client that decodes more slowly (the kernel's send queue
-grows to megabytes), which then acts on, and waits for, a past the vehicle left long ago."""
+can waits for it: ArduPilot SITL's own test of its TCP out-queue (SITL_State::wait_clock), with four times its 1 KB.
+Without it the vehicle ran hundreds of vehicle seconds ahead of a client that decodes more slowly (the kernel's send
+queue grows to megabytes), which then acts on, and waits for, a past the vehicle left long ago. At 1 KB, two or
+three writes the client has not yet acknowledged (its ACKs may be delayed) already stopped the vehicle while the
+client had little left to decode: measured alternately, bench/sim_speed.py --cpus 1,2 --client uast, seeds 1-3,
+flying 225-296 -> 243-312x on one core and 282-410 -> 428-665x on two (docs/PERFORMANCE.md, "The targets, end of
+the fifth session"). 4 KB is about 1.7 vehicle s of DroneKit's 4 Hz streams, 0.7 s of the pipeline's 10 Hz."""
 CLIENT_WAIT = 0.0005  # wall s between looks at a client that is behind (ArduPilot SITL sleeps 1 ms)
 RTF_LOG_PERIOD = 10.0  # wall seconds between real-time-factor log lines
 MAV_CMD_USER_1 = 31010
