@@ -196,3 +196,26 @@ def test_a_gateway_killed_during_a_call_repeats_that_call_on_a_new_one(caplog):
         assert [(r.failed, r.undefined) for r in again] == [(r.failed, r.undefined) for r in expected]
         assert gw.restarts == 1 and gw.pid != first
         assert any("during evaluate" in r.getMessage() for r in caplog.records), caplog.text
+
+
+def test_a_gateway_killed_with_a_call_unread_repeats_that_call_on_a_new_one():
+    """The JVM dies with a call in its socket that it never read: the kernel resets the connection, and py4j gives
+    up on the call with a bare Py4JError (its ERROR answer), not the Py4JNetworkError of a JVM that closed its
+    socket. The client restarts the JVM and repeats the call all the same (tests/test_env_e2e.py's gateway killed
+    mid-episode met either, by the timing of the kill)."""
+    import signal
+    import threading
+
+    with ModelGateway(MODEL, CONSTRAINTS, jvm_args=QUICK_START_JVM_ARGS) as gw:
+        expected = gw.describe()
+        first = gw.pid
+        os.kill(first, signal.SIGSTOP)  # stopped, the JVM cannot read the call that follows
+        answered: list = []
+        call = threading.Thread(target=lambda: answered.append(gw.describe()))
+        call.start()
+        # the call is written to the socket at once (were it not yet, the kill would meet the other case)
+        time.sleep(1.0)
+        os.kill(first, signal.SIGKILL)
+        call.join(timeout=120)
+        assert answered == [expected]
+        assert gw.restarts == 1 and gw.pid != first

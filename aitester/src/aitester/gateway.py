@@ -44,6 +44,9 @@ TOKEN_ENV = "UAST_GATEWAY_TOKEN"
 #: Environment variable naming another model-handler jar (the default is the one Maven builds in the repo).
 JAR_ENV = "UAST_MODEL_HANDLER_JAR"
 _STDERR_LINES_KEPT = 200
+EXIT_GRACE = 2.0
+"""Wall seconds a call whose connection failed waits for the JVM to be seen exited (a killed process is reaped a
+moment after its socket is reset) before it reports a lost connection to a model handler that is still running."""
 #: JVM options of every gateway unless told otherwise: the C1 compiler alone halves start-up (about 10 s to 5 s on
 #: 2 busy cores: C2 compiling the UML/OCL start-up code competes for the cores), while evaluation inside the JVM
 #: is about 1.6x slower (75 instead of 45 us of CPU per sample). Over a run C2's compiling costs more than it
@@ -251,11 +254,15 @@ class ModelGateway:
             return getattr(self._entry, method)(*args)
         except Py4JJavaError as e:
             raise GatewayError(_java_message(e)) from None
-        except Py4JNetworkError:
-            if self._alive():
-                raise GatewayError(f"lost the connection to the model handler during {method}"
-                                   f"{self._stderr_tail()}") from None
-            self._restart(f"exit code {self._process.wait()} during {method}")
+        except Py4JError as e:
+            # A socket that fails mid-call raises Py4JNetworkError, or, where py4j gives up retrying it, the bare
+            # Py4JError of its own ERROR answer; a JVM that died (it may take a moment to be reaped) is restarted
+            try:
+                code = self._process.wait(timeout=EXIT_GRACE)
+            except subprocess.TimeoutExpired:
+                lost = "lost the connection to" if isinstance(e, Py4JNetworkError) else f"{e} from"
+                raise GatewayError(f"{lost} the model handler during {method}{self._stderr_tail()}") from None
+            self._restart(f"exit code {code} during {method}")
             try:
                 return getattr(self._entry, method)(*args)
             except Py4JJavaError as e:
